@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.22)
+project(ngf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(NGF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(NGF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# A missing dependency names the Debian package that provides it.
+macro(ngf_require pkg)
+  find_package(${ARGN})
+  if(NOT ${ARGV1}_FOUND)
+    message(FATAL_ERROR "ngf: ${ARGV1} not found: install the Debian package '${pkg}' (or run scripts/setup.sh)")
+  endif()
+endmacro()
+
+ngf_require(libsundials-dev SUNDIALS 6.4 CONFIG COMPONENTS ida kinsol nvecserial sunmatrixband
+            sunlinsolband sunmatrixsparse sunlinsolklu)
+ngf_require(libhdf5-dev HDF5 COMPONENTS C)
+ngf_require(libfmt-dev fmt CONFIG)
+ngf_require(libtomlplusplus-dev tomlplusplus CONFIG)
+ngf_require(libcli11-dev CLI11 CONFIG)
+ngf_require(nlohmann-json3-dev nlohmann_json CONFIG)
+ngf_require(libeigen3-dev Eigen3 CONFIG)
+
+configure_file(include/ngf/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ngf/version.hpp @ONLY)
+
+add_library(ngf_core STATIC
+  src/physics/rheology.cpp
+  src/mesh/grid.cpp
+  src/model/antiplane_model.cpp
+  src/solvers/sundials_common.cpp
+  src/solvers/ida_driver.cpp
+  src/solvers/kinsol_driver.cpp
+  src/scenes/scene.cpp
+  src/scenes/local_limit.cpp
+  src/io/case.cpp
+  src/io/hdf5_writer.cpp
+  src/io/summary.cpp
+  src/sim/diagnostics.cpp
+  src/sim/runner.cpp
+)
+target_include_directories(ngf_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(ngf_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(ngf_core
+  PUBLIC fmt::fmt nlohmann_json::nlohmann_json Eigen3::Eigen
+  PRIVATE SUNDIALS::ida SUNDIALS::kinsol SUNDIALS::nvecserial SUNDIALS::sunmatrixband
+          SUNDIALS::sunlinsolband SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolklu
+          tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+target_compile_options(ngf_core PRIVATE -Wall -Wextra)
+
+add_executable(ngf src/app/main.cpp)
+target_link_libraries(ngf PRIVATE ngf_core CLI11::CLI11)
+target_compile_options(ngf PRIVATE -Wall -Wextra)
+
+enable_testing()
+add_subdirectory(tests)

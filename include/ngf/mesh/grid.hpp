@@ -1,0 +1,44 @@
+// Structured cell-centred grids: a 1D axis (uniform or stretched) and the geometry metric.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace ngf {
+
+// Planar: metric m = 1, coordinate y. Axisymmetric: metric m = r, coordinate r.
+enum class Geometry { planar, axisymmetric };
+
+// Where a stretched axis puts its small cells.
+enum class Cluster { none, low, high, both };
+
+struct AxisSpec {
+  double lo = 0.0;           // (m)
+  double hi = 1.0;           // (m)
+  int n = 100;               // number of cells
+  Cluster cluster = Cluster::none;
+  double beta = 0.0;         // tanh stretching strength (0: uniform)
+};
+
+// A 1D axis of n cells. Faces come from a smooth tanh map of a uniform parameter, so the
+// ratio of neighbouring cell sizes is 1 + O(h) and the finite-volume scheme stays second order;
+// centres are the midpoints of their faces.
+class Axis {
+ public:
+  explicit Axis(const AxisSpec& spec);
+  int n() const { return static_cast<int>(centres_.size()); }
+  double lo() const { return faces_.front(); }
+  double hi() const { return faces_.back(); }
+  const std::vector<double>& faces() const { return faces_; }      // n + 1 (m)
+  const std::vector<double>& centres() const { return centres_; }  // n (m)
+  double width(int i) const { return faces_[i + 1] - faces_[i]; }
+  double min_width() const;
+  double max_width() const;
+
+ private:
+  std::vector<double> faces_, centres_;
+};
+
+std::string to_string(Geometry g);
+std::string to_string(Cluster c);
+
+}  // namespace ngf

@@ -1,0 +1,44 @@
+// The run loop: builds the scene, runs the mode (steady, transient, transient-to-steady),
+// verifies the final state (own residual check, finite values, not collapsed to g = 0), and
+// collects fields, diagnostics and the summary.
+#pragma once
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "ngf/io/case.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/scenes/scene.hpp"
+#include "ngf/solvers/ida_driver.hpp"
+
+namespace ngf {
+
+struct RunOutput {
+  nlohmann::json summary;
+  ResultData data;
+  std::vector<double> y;     // final state vector
+  bool converged = false;
+  std::string state;         // steady | transient | arrested
+};
+
+// Runs a case. Throws InputError / SolverError.
+RunOutput run_case(Case& c);
+
+// Runs a case and writes DIR/<name>.h5, DIR/summary.json, DIR/<name>.resolved.toml.
+RunOutput run_and_write(Case& c, const std::string& dir);
+
+// Scalar diagnostics of a state of a scene.
+struct Diagnostics {
+  double w_wall = 0;            // normalising velocity
+  double wall_shear_stress = 0; // tau at the driving wall (Pa)
+  double wall_stress_ratio = 0; // |tau| / P at the driving wall
+  double torque_per_height = 0; // annular: 2 pi R^2 tau (N m/m)
+  double flow_rate = 0;         // int w dy (m^2/s) or int omega r dr (m^2/s)
+  double max_g = 0;
+};
+Diagnostics diagnose(const SceneSetup& scene, const AntiPlaneModel& model, const std::vector<double>& y);
+
+// Linear interpolation of a cell-centred field at x (clamped to the first and last centres).
+double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x);
+
+}  // namespace ngf

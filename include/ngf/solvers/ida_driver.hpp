@@ -1,0 +1,44 @@
+// Time integration of a DaeSystem by SUNDIALS IDA (variable-order BDF): consistent initial
+// values by IDACalcIC, output at requested times, a per-step monitor that may stop the run.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ngf/model/dae_system.hpp"
+
+namespace ngf {
+
+struct IdaOptions {
+  double rtol = 1e-6;
+  double atol = 1e-8;          // times the system's unknown scales
+  double t_end = 1.0;          // (s)
+  std::vector<double> output_times;  // increasing, within (0, t_end]
+  long max_steps = 200000;     // total internal steps of this run
+  double h_init = 0.0;         // first step (0: IDA's choice)
+};
+
+struct SolverStats {
+  long steps = 0, residual_evals = 0, jacobian_evals = 0, newton_iters = 0;
+  long error_test_fails = 0, convergence_fails = 0, linear_setups = 0;
+  double wall_seconds = 0.0;
+};
+
+// Called at each output time with the interpolated state.
+using OutputFn = std::function<void(double t, const double* y, const double* yp)>;
+// Called after each internal step; returning true stops the integration there.
+using MonitorFn = std::function<bool(double t, const double* y, const double* yp)>;
+
+struct IdaResult {
+  std::vector<double> y, yp;
+  double t = 0.0;
+  bool stopped_by_monitor = false;
+  SolverStats stats;
+};
+
+// Integrates from t = 0 and y0 (differential part given; algebraic part and y' computed by
+// IDACalcIC). Throws SolverError on failure.
+IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptions& opt,
+                    const OutputFn& on_output = {}, const MonitorFn& monitor = {});
+
+}  // namespace ngf

@@ -1,0 +1,43 @@
+// Steady solves of a DaeSystem by SUNDIALS KINSOL: exact Newton (Jacobian at every iteration)
+// with a line search and explicit tolerances. The residual max-norm of the result is recomputed
+// here, not taken from KINSOL's return code.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "ngf/model/dae_system.hpp"
+#include "ngf/solvers/ida_driver.hpp"
+
+namespace ngf {
+
+struct KinsolOptions {
+  double ftol = 1e-10;        // target of the scaled residual max-norm
+  double steptol = 1e-14;     // scaled step tolerance
+  int max_iters = 100;
+  bool line_search = true;
+  // Pseudo-transient term: solves F(y, (y - y_ref)/dt) = 0 when dt > 0 (one backward-Euler step).
+  double dt = 0.0;
+  const std::vector<double>* y_ref = nullptr;
+};
+
+struct KinsolResult {
+  std::vector<double> y;
+  int flag = 0;                 // KINSOL return flag
+  double residual_norm = 0.0;   // our own scaled max-norm of F(y, 0)
+  bool converged = false;       // residual_norm <= ftol (and finite)
+  SolverStats stats;
+};
+
+// Scaled residual max-norm max_k |F_k(y, y' = 0)| / scale_k; infinity if F is not finite.
+double steady_residual_norm(const DaeSystem& sys, const std::vector<double>& y);
+
+// One KINSOL solve from y0. Does not throw on non-convergence: check `converged`.
+KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt);
+
+// Steady solve: Newton from y0; if that fails, pseudo-transient continuation (backward-Euler
+// steps of growing size, each solved by Newton, the step grown as the residual falls) and a
+// final Newton solve. Throws SolverError if no verified steady state is reached.
+KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt,
+                          double time_scale, std::string* path = nullptr);
+
+}  // namespace ngf

@@ -1,0 +1,113 @@
+// The `ngf` command line: run a case, describe a case. Exit codes: 0 ok, 2 bad input,
+// 3 solver failure or a result that fails verification, 4 internal error.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fmt/core.h>
+#include <iostream>
+#include <numbers>
+
+#include "ngf/errors.hpp"
+#include "ngf/io/case.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/io/summary.hpp"
+#include "ngf/scenes/scene.hpp"
+#include "ngf/sim/runner.hpp"
+#include "ngf/version.hpp"
+
+namespace {
+
+ngf::Case load(const std::string& path, const std::vector<std::string>& sets) {
+  return path.empty() ? ngf::Case::builtin_default(sets) : ngf::Case::load_file(path, sets);
+}
+
+// Removes results of an earlier run of this case, so that a failure never leaves a valid-looking
+// result behind, and records the failure.
+void record_failure(const std::string& dir, const std::string& name, const std::string& kind, const std::string& msg) {
+  namespace fs = std::filesystem;
+  if (dir.empty() || !fs::is_directory(dir)) return;
+  std::error_code ec;
+  fs::remove(fs::path(dir) / (name + ".h5"), ec);
+  fs::remove(fs::path(dir) / "summary.json", ec);
+  nlohmann::json j = {{"case", name}, {"error", kind}, {"message", msg}};
+  try {
+    ngf::write_text_atomic((fs::path(dir) / "error.json").string(), j.dump(2) + "\n");
+  } catch (...) {
+  }
+}
+
+int describe(const std::string& path, const std::vector<std::string>& sets) {
+  ngf::Case c = load(path, sets);
+  ngf::SceneSetup s = ngf::build_scene(c);
+  const ngf::Axis axis(s.spec.axis);
+  std::cout << c.resolved_toml() << "\n";
+  std::cout << fmt::format("# grid: {} cells on [{:.6g}, {:.6g}] m ({}), cell widths {:.4g} to {:.4g} m\n", axis.n(),
+                           axis.lo(), axis.hi(), s.coordinate, axis.min_width(), axis.max_width());
+  double Pmin = s.spec.P[0], Pmax = s.spec.P[0];
+  for (double P : s.spec.P) Pmin = std::min(Pmin, P), Pmax = std::max(Pmax, P);
+  std::cout << fmt::format("# pressure at cell centres: {:.6g} to {:.6g} Pa; floor in I: {:.6g} Pa\n", Pmin, Pmax, s.spec.P_min);
+  std::cout << fmt::format("# unknowns: {} (w and ln g per cell), banded Jacobian (bandwidth 3)\n", 2 * axis.n());
+  std::cout << fmt::format("# nominal scales: w {:.6g} {}, g {:.6g} 1/s\n", s.w_wall_nominal, s.w_unit, s.g_nominal);
+  const ngf::Material& m = s.spec.material;
+  if (s.scene == "chute") {
+    const double th = c.number("geometry.theta_deg") * std::numbers::pi / 180.0;
+    if (std::tan(th) > m.mu_s)
+      std::cout << fmt::format("# H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m (with g = 0 at the base)\n",
+                               0.5 * std::numbers::pi * m.A * m.d / std::sqrt(std::tan(th) - m.mu_s));
+    else
+      std::cout << "# tan(theta) <= mu_s: no flow at any thickness\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ngf: non-local granular fluidity simulator (dynamic Ginzburg-Landau form, IDA + KINSOL)"};
+  app.set_version_flag("--version", std::string(ngf::version));
+  app.require_subcommand(1);
+
+  std::string case_path, out_dir;
+  std::vector<std::string> sets;
+  auto* run = app.add_subcommand("run", "run a case (without CASE: the built-in default case, annular Couette flow)");
+  run->add_option("case", case_path, "case file (TOML)");
+  run->add_option("--set", sets, "override a case key: --set material.mu_s=0.2 (repeatable)")->take_all();
+  run->add_option("--out", out_dir, "output directory (default: output.dir or out/<case name>)");
+  auto* desc = app.add_subcommand("describe", "print the resolved case, grid and derived scales (no solve)");
+  desc->add_option("case", case_path, "case file (TOML)");
+  desc->add_option("--set", sets, "override a case key (repeatable)")->take_all();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : ngf::exit_input_error;
+  }
+
+  std::string dir, name;
+  try {
+    if (*desc) return describe(case_path, sets);
+    ngf::Case c = load(case_path, sets);
+    name = c.name();
+    dir = !out_dir.empty() ? out_dir : !c.str("output.dir").empty() ? c.str("output.dir") : "out/" + c.name();
+    ngf::RunOutput r = ngf::run_and_write(c, dir);
+    std::cout << ngf::summary_text(r.summary);
+    std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", dir, name, dir);
+    return 0;
+  } catch (const ngf::InputError& e) {
+    std::cerr << "ngf: input error: " << e.what() << "\n";
+    record_failure(dir, name, "input", e.what());
+    return ngf::exit_input_error;
+  } catch (const ngf::SolverError& e) {
+    std::cerr << "ngf: solver error: " << e.what();
+    if (e.flag() != 0) std::cerr << " [SUNDIALS flag " << e.flag() << "]";
+    std::cerr << "\n";
+    if (!e.advice().empty()) std::cerr << "ngf: advice: " << e.advice() << "\n";
+    record_failure(dir, name, "solver", e.what());
+    return ngf::exit_solver_error;
+  } catch (const std::exception& e) {
+    std::cerr << "ngf: internal error: " << e.what() << "\n";
+    record_failure(dir, name, "internal", e.what());
+    return ngf::exit_internal_error;
+  }
+}

@@ -1,0 +1,66 @@
+// Structured 1D axes (see include/ngf/mesh/grid.hpp).
+#include "ngf/mesh/grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ngf/errors.hpp"
+
+namespace ngf {
+
+namespace {
+// Map of the uniform parameter s in [0, 1] onto [0, 1], clustering points where asked.
+double stretch(double s, Cluster c, double beta) {
+  if (c == Cluster::none || beta < 1e-8) return s;
+  switch (c) {
+    case Cluster::low: return 1.0 + std::tanh(beta * (s - 1.0)) / std::tanh(beta);
+    case Cluster::high: return std::tanh(beta * s) / std::tanh(beta);
+    case Cluster::both: return 0.5 * (1.0 + std::tanh(beta * (s - 0.5)) / std::tanh(0.5 * beta));
+    default: return s;
+  }
+}
+}  // namespace
+
+Axis::Axis(const AxisSpec& spec) {
+  if (spec.n < 3) throw InputError("grid: " + std::to_string(spec.n) + " cells; at least 3 are needed");
+  if (!(spec.hi > spec.lo)) throw InputError("grid: the domain end must exceed its start");
+  if (spec.beta < 0.0 || spec.beta > 20.0)
+    throw InputError("grid.beta = " + std::to_string(spec.beta) + ": must lie in [0, 20]");
+  faces_.resize(spec.n + 1);
+  for (int f = 0; f <= spec.n; ++f) {
+    const double s = static_cast<double>(f) / spec.n;
+    faces_[f] = spec.lo + (spec.hi - spec.lo) * stretch(s, spec.cluster, spec.beta);
+  }
+  faces_.front() = spec.lo;
+  faces_.back() = spec.hi;
+  centres_.resize(spec.n);
+  for (int i = 0; i < spec.n; ++i) centres_[i] = 0.5 * (faces_[i] + faces_[i + 1]);
+  for (int i = 0; i < spec.n; ++i)
+    if (!(width(i) > 0.0)) throw InputError("grid: stretching too strong, a cell has zero width");
+}
+
+double Axis::min_width() const {
+  double w = width(0);
+  for (int i = 1; i < n(); ++i) w = std::min(w, width(i));
+  return w;
+}
+
+double Axis::max_width() const {
+  double w = width(0);
+  for (int i = 1; i < n(); ++i) w = std::max(w, width(i));
+  return w;
+}
+
+std::string to_string(Geometry g) { return g == Geometry::planar ? "planar" : "axisymmetric"; }
+
+std::string to_string(Cluster c) {
+  switch (c) {
+    case Cluster::none: return "none";
+    case Cluster::low: return "low";
+    case Cluster::high: return "high";
+    case Cluster::both: return "both";
+  }
+  return "none";
+}
+
+}  // namespace ngf

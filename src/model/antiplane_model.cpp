@@ -1,0 +1,442 @@
+// The anti-plane NGF residual and its analytic Jacobian on a 1D cell-centred grid.
+//
+// Unknowns, interleaved so that the Jacobian is banded (lower = upper = 3):
+//   y[2i] = w_i (velocity, algebraic), y[2i+1] = u_i = ln g_i (fluidity, differential).
+//
+// Momentum (row 2i), divided by the sum of its face coefficients so that it reads in velocity
+// units whatever P/g is (P/g spans as many decades as g):
+//   F_w = [ sum_faces c_f (w_nb - w_i) + traction terms + f V ] / sum_faces c_f
+// with c_f = a_f / (d_L g_L/P_L + d_R g_R/P_R): the harmonic face average of P/g, exact for a
+// piecewise-constant coefficient and right across still zones where g is tiny.
+//
+// Fluidity (row 2i+1), divided by g_i, dynamic form:
+//   F_g = t0 u' - A^2 d^2 lap(g)/g + mu_s - mu + b I^alpha
+// reduced form:
+//   F_g = -A^2 d^2 lap(g)/g + (mu_s - mu)                           mu <= mu_s
+//   F_g = -A^2 d^2 lap(g)/g + alpha (mu - mu_s)(1 - I_loc(mu)/I)    mu >  mu_s
+// where mu = gdot/g and I = gdot sqrt(rho d^2 / max(P, P_min)). The cell-centre gradient of w is
+// the linear interpolation of the two face gradients at their own positions, second order on
+// stretched grids and at walls. |grad w| is regularised through mu = sqrt(q^2 + mu_eps^2),
+// q = m grad w / g, a floor on the stress ratio rather than on gdot: a floor on gdot would
+// create an artificial stress ratio gdot_eps/g where g is tiny.
+#include "ngf/model/antiplane_model.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "ngf/errors.hpp"
+
+namespace ngf {
+
+namespace {
+constexpr double nan_value = std::numeric_limits<double>::quiet_NaN();
+}
+
+struct AntiPlaneModel::Eval {
+  double g = 0;
+  // cell-centre gradient of w: G = sum_k dGdw[k] w_{i-1+k} + G0, plus dependence on u_i
+  double G = 0, dGdw[3] = {0, 0, 0}, dGdu = 0;
+  double mu = 0, dmudw[3] = {0, 0, 0}, dmudu = 0;
+  double I = 0;
+};
+
+AntiPlaneModel::AntiPlaneModel(AntiPlaneSpec spec) : spec_(std::move(spec)), axis_(spec_.axis) {
+  n_ = axis_.n();
+  const auto& xf = axis_.faces();
+  x_ = axis_.centres();
+  if (static_cast<int>(spec_.P.size()) != n_) throw std::invalid_argument("AntiPlaneModel: P has wrong size");
+  if (!spec_.body_force.empty() && static_cast<int>(spec_.body_force.size()) != n_)
+    throw std::invalid_argument("AntiPlaneModel: body_force has wrong size");
+  if (!spec_.g_source.empty() && static_cast<int>(spec_.g_source.size()) != n_)
+    throw std::invalid_argument("AntiPlaneModel: g_source has wrong size");
+  const bool axi = spec_.geometry == Geometry::axisymmetric;
+  if (axi && axis_.lo() <= 0.0)
+    throw InputError("axisymmetric grid must start at r > 0 (an inner wall); got r = " +
+                     std::to_string(axis_.lo()));
+  if (spec_.w_lo.kind != VelocityBC::velocity && spec_.w_hi.kind != VelocityBC::velocity)
+    throw InputError("at least one wall must prescribe the velocity (otherwise w is defined only up to a constant)");
+  P_eff_.resize(n_);
+  s_.resize(n_);
+  metric_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    if (!(spec_.P[i] > 0.0) || !std::isfinite(spec_.P[i]))
+      throw InputError("pressure must be positive in every cell (cell " + std::to_string(i) +
+                       " has P = " + std::to_string(spec_.P[i]) +
+                       " Pa): set pressure.P_top > 0 or turn gravity on");
+    P_eff_[i] = std::max(spec_.P[i], spec_.P_min);
+    s_[i] = rheology::rate_to_inertial(spec_.material, P_eff_[i]);
+    metric_[i] = axi ? x_[i] : 1.0;
+  }
+  am_.resize(n_ + 1);
+  at_.resize(n_ + 1);
+  ag_.resize(n_ + 1);
+  for (int f = 0; f <= n_; ++f) {
+    const double r = xf[f];
+    am_[f] = axi ? r * r * r : 1.0;
+    at_[f] = axi ? r * r : 1.0;
+    ag_[f] = axi ? r : 1.0;
+  }
+  Vg_.resize(n_);
+  Vm_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    Vm_[i] = xf[i + 1] - xf[i];
+    Vg_[i] = axi ? 0.5 * (xf[i + 1] * xf[i + 1] - xf[i] * xf[i]) : Vm_[i];
+  }
+}
+
+void AntiPlaneModel::differential_ids(double* id) const {
+  for (int i = 0; i < n_; ++i) {
+    id[iw(i)] = 0.0;
+    id[iu(i)] = is_transient() ? 1.0 : 0.0;
+  }
+}
+
+void AntiPlaneModel::unknown_scales(double* s) const {
+  for (int i = 0; i < n_; ++i) {
+    s[iw(i)] = spec_.w_scale;
+    s[iu(i)] = 1.0;
+  }
+}
+
+void AntiPlaneModel::residual_scales(double* s) const {
+  for (int i = 0; i < n_; ++i) {
+    s[iw(i)] = spec_.w_scale;
+    s[iu(i)] = 1.0;
+  }
+}
+
+// Face gradients of w and the cell-centre interpolation, with derivatives.
+void AntiPlaneModel::evaluate(const double* y, std::vector<Eval>& e) const {
+  e.resize(n_);
+  const auto& xf = axis_.faces();
+  for (int i = 0; i < n_; ++i) e[i].g = std::exp(y[iu(i)]);
+  // Face f: G_f = a w_{f-1} + b w_f + c + t g_c (t: traction part, cell c), at position p_f.
+  struct FaceGrad {
+    double a = 0, b = 0, c = 0, t = 0, p = 0;
+  };
+  std::vector<FaceGrad> fg(n_ + 1);
+  auto wall_metric = [&](double x) { return spec_.geometry == Geometry::axisymmetric ? x : 1.0; };
+  for (int f = 1; f < n_; ++f) {
+    const double h = x_[f] - x_[f - 1];
+    fg[f] = {-1.0 / h, 1.0 / h, 0.0, 0.0, 0.5 * (x_[f] + x_[f - 1])};
+  }
+  {
+    const auto& bc = spec_.w_lo;
+    FaceGrad& F = fg[0];
+    const double d = x_[0] - xf[0];
+    if (bc.kind == VelocityBC::velocity) F = {0.0, 1.0 / d, -bc.value / d, 0.0, 0.5 * (xf[0] + x_[0])};
+    else if (bc.kind == VelocityBC::traction)  // tau_xy = -t on the low wall
+      F = {0.0, 0.0, 0.0, -bc.value / (spec_.P[0] * wall_metric(xf[0])), xf[0]};
+    else F = {0.0, 0.0, 0.0, 0.0, xf[0]};
+  }
+  {
+    const auto& bc = spec_.w_hi;
+    FaceGrad& F = fg[n_];
+    const double d = xf[n_] - x_[n_ - 1];
+    if (bc.kind == VelocityBC::velocity) F = {-1.0 / d, 0.0, bc.value / d, 0.0, 0.5 * (xf[n_] + x_[n_ - 1])};
+    else if (bc.kind == VelocityBC::traction)  // tau_xy = +t on the high wall
+      F = {0.0, 0.0, 0.0, bc.value / (spec_.P[n_ - 1] * wall_metric(xf[n_])), xf[n_]};
+    else F = {0.0, 0.0, 0.0, 0.0, xf[n_]};
+  }
+  for (int i = 0; i < n_; ++i) {
+    Eval& E = e[i];
+    const FaceGrad& L = fg[i];
+    const FaceGrad& R = fg[i + 1];
+    const double th = (x_[i] - L.p) / (R.p - L.p);
+    const double wl = 1.0 - th, wr = th;
+    // neighbours: k = 0 -> w_{i-1}, 1 -> w_i, 2 -> w_{i+1}
+    E.dGdw[0] = wl * L.a;
+    E.dGdw[1] = wl * L.b + wr * R.a;
+    E.dGdw[2] = wr * R.b;
+    E.dGdu = (wl * L.t + wr * R.t) * E.g;  // traction part is proportional to g_i
+    double G = wl * L.c + wr * R.c + E.dGdu;
+    if (i > 0) G += E.dGdw[0] * y[iw(i - 1)];
+    G += E.dGdw[1] * y[iw(i)];
+    if (i + 1 < n_) G += E.dGdw[2] * y[iw(i + 1)];
+    E.G = G;
+    const double m = metric_[i];
+    const double q = m * G / E.g;
+    E.mu = std::sqrt(q * q + spec_.mu_eps * spec_.mu_eps);
+    const double dq = q / E.mu;  // dmu/dq
+    for (int k = 0; k < 3; ++k) E.dmudw[k] = dq * m / E.g * E.dGdw[k];
+    E.dmudu = dq * (-q + m / E.g * E.dGdu);
+    E.I = s_[i] * E.mu * E.g;
+  }
+}
+
+int AntiPlaneModel::residual(double /*t*/, const double* y, const double* yp, double* F) const {
+  std::vector<Eval> e;
+  evaluate(y, e);
+  const Material& mat = spec_.material;
+  const double A2d2 = mat.A * mat.A * mat.d * mat.d;
+  const auto& xf = axis_.faces();
+  // Momentum.
+  std::vector<double> N(n_, 0.0), D(n_, 0.0);
+  for (int f = 1; f < n_; ++f) {
+    const int l = f - 1, r = f;
+    const double S = (xf[f] - x_[l]) * e[l].g / spec_.P[l] + (x_[r] - xf[f]) * e[r].g / spec_.P[r];
+    const double c = am_[f] / S;
+    const double flux = c * (y[iw(r)] - y[iw(l)]);
+    N[l] += flux;
+    N[r] -= flux;
+    D[l] += c;
+    D[r] += c;
+  }
+  auto wall = [&](const VelocityBC& bc, int f, int cell) {
+    if (bc.kind == VelocityBC::velocity) {
+      const double c = am_[f] * spec_.P[cell] / (e[cell].g * std::abs(x_[cell] - xf[f]));
+      N[cell] += c * (bc.value - y[iw(cell)]);
+      D[cell] += c;
+    } else if (bc.kind == VelocityBC::traction) {
+      N[cell] += at_[f] * bc.value;
+    }
+  };
+  wall(spec_.w_lo, 0, 0);
+  wall(spec_.w_hi, n_, n_ - 1);
+  for (int i = 0; i < n_; ++i) {
+    if (!spec_.body_force.empty()) N[i] += spec_.body_force[i] * Vm_[i];
+    F[iw(i)] = N[i] / D[i];
+  }
+  // Fluidity.
+  for (int i = 0; i < n_; ++i) {
+    double L = 0.0;
+    if (i > 0) L += ag_[i] * (e[i - 1].g / e[i].g - 1.0) / (x_[i] - x_[i - 1]);
+    if (i + 1 < n_) L += ag_[i + 1] * (e[i + 1].g / e[i].g - 1.0) / (x_[i + 1] - x_[i]);
+    if (i == 0 && spec_.g_lo.kind == FluidityBC::dirichlet)
+      L += ag_[0] * (spec_.g_lo.value / e[i].g - 1.0) / (x_[0] - xf[0]);
+    if (i == n_ - 1 && spec_.g_hi.kind == FluidityBC::dirichlet)
+      L += ag_[n_] * (spec_.g_hi.value / e[i].g - 1.0) / (xf[n_] - x_[i]);
+    L /= Vg_[i];
+    const double mu = e[i].mu, I = e[i].I;
+    double Fg = -A2d2 * L;
+    if (spec_.form == Form::dynamic) {
+      Fg += mat.t0 * (yp ? yp[iu(i)] : 0.0) + mat.mu_s - mu + mat.b * std::pow(I, mat.alpha);
+    } else if (mu <= mat.mu_s) {
+      Fg += mat.mu_s - mu;
+    } else {
+      Fg += mat.alpha * (mu - mat.mu_s) * (1.0 - rheology::inertial_loc(mat, mu) / I);
+    }
+    if (!spec_.g_source.empty()) Fg -= spec_.g_source[i] / e[i].g;
+    F[iu(i)] = Fg;
+  }
+  for (long k = 0; k < size(); ++k)
+    if (!std::isfinite(F[k])) return 1;
+  return 0;
+}
+
+int AntiPlaneModel::jacobian(double /*t*/, double cj, const double* y, const double* /*yp*/,
+                             JacobianSink& J) const {
+  std::vector<Eval> e;
+  evaluate(y, e);
+  const Material& mat = spec_.material;
+  const double A2d2 = mat.A * mat.A * mat.d * mat.d;
+  const auto& xf = axis_.faces();
+
+  // Momentum rows: F = N/D; dF/dw_i = -1, dF/dw_nb = c/D, dF/du_j = (dN/du_j - F dD/du_j)/D.
+  std::vector<double> N(n_, 0.0), D(n_, 0.0);
+  struct FaceC {
+    double c = 0, dcl = 0, dcr = 0;  // coefficient and its derivatives wrt u_left, u_right
+  };
+  std::vector<FaceC> fc(n_ + 1);
+  for (int f = 1; f < n_; ++f) {
+    const int l = f - 1, r = f;
+    const double tl = (xf[f] - x_[l]) * e[l].g / spec_.P[l];
+    const double tr = (x_[r] - xf[f]) * e[r].g / spec_.P[r];
+    const double c = am_[f] / (tl + tr);
+    fc[f] = {c, -c * tl / (tl + tr), -c * tr / (tl + tr)};
+    const double flux = c * (y[iw(r)] - y[iw(l)]);
+    N[l] += flux;
+    N[r] -= flux;
+    D[l] += c;
+    D[r] += c;
+  }
+  double cb[2] = {0, 0};
+  const VelocityBC* bcs[2] = {&spec_.w_lo, &spec_.w_hi};
+  for (int side = 0; side < 2; ++side) {
+    const int f = side == 0 ? 0 : n_, cell = side == 0 ? 0 : n_ - 1;
+    const VelocityBC& bc = *bcs[side];
+    if (bc.kind == VelocityBC::velocity) {
+      cb[side] = am_[f] * spec_.P[cell] / (e[cell].g * std::abs(x_[cell] - xf[f]));
+      N[cell] += cb[side] * (bc.value - y[iw(cell)]);
+      D[cell] += cb[side];
+    } else if (bc.kind == VelocityBC::traction) {
+      N[cell] += at_[f] * bc.value;
+    }
+  }
+  for (int i = 0; i < n_; ++i)
+    if (!spec_.body_force.empty()) N[i] += spec_.body_force[i] * Vm_[i];
+  for (int i = 0; i < n_; ++i) {
+    const double Fi = N[i] / D[i];
+    const long row = iw(i);
+    J.add(row, iw(i), -1.0);
+    double dNdu[3] = {0, 0, 0}, dDdu[3] = {0, 0, 0};  // wrt u_{i-1}, u_i, u_{i+1}
+    if (i > 0) {  // face i between i-1 (left) and i
+      const FaceC& F = fc[i];
+      J.add(row, iw(i - 1), F.c / D[i]);
+      const double dw = y[iw(i - 1)] - y[iw(i)];
+      dNdu[0] += F.dcl * dw;
+      dNdu[1] += F.dcr * dw;
+      dDdu[0] += F.dcl;
+      dDdu[1] += F.dcr;
+    }
+    if (i + 1 < n_) {  // face i+1 between i and i+1 (right)
+      const FaceC& F = fc[i + 1];
+      J.add(row, iw(i + 1), F.c / D[i]);
+      const double dw = y[iw(i + 1)] - y[iw(i)];
+      dNdu[1] += F.dcl * dw;
+      dNdu[2] += F.dcr * dw;
+      dDdu[1] += F.dcl;
+      dDdu[2] += F.dcr;
+    }
+    for (int side = 0; side < 2; ++side) {
+      const int cell = side == 0 ? 0 : n_ - 1;
+      if (i != cell || bcs[side]->kind != VelocityBC::velocity) continue;
+      // c_b = a P/(g d): dc_b/du_i = -c_b
+      dNdu[1] += -cb[side] * (bcs[side]->value - y[iw(i)]);
+      dDdu[1] += -cb[side];
+    }
+    for (int k = 0; k < 3; ++k) {
+      const int j = i - 1 + k;
+      if (j < 0 || j >= n_) continue;
+      J.add(row, iu(j), (dNdu[k] - Fi * dDdu[k]) / D[i]);
+    }
+  }
+
+  // Fluidity rows.
+  for (int i = 0; i < n_; ++i) {
+    const long row = iu(i);
+    const Eval& E = e[i];
+    // lap(g)/g and its derivatives
+    double dLdu[3] = {0, 0, 0};
+    if (i > 0) {
+      const double v = ag_[i] * (e[i - 1].g / E.g) / (x_[i] - x_[i - 1]) / Vg_[i];
+      dLdu[0] += v;
+      dLdu[1] -= v;
+    }
+    if (i + 1 < n_) {
+      const double v = ag_[i + 1] * (e[i + 1].g / E.g) / (x_[i + 1] - x_[i]) / Vg_[i];
+      dLdu[2] += v;
+      dLdu[1] -= v;
+    }
+    if (i == 0 && spec_.g_lo.kind == FluidityBC::dirichlet)
+      dLdu[1] -= ag_[0] * (spec_.g_lo.value / E.g) / (x_[0] - xf[0]) / Vg_[i];
+    if (i == n_ - 1 && spec_.g_hi.kind == FluidityBC::dirichlet)
+      dLdu[1] -= ag_[n_] * (spec_.g_hi.value / E.g) / (xf[n_] - x_[i]) / Vg_[i];
+    // local part: dF/dmu and dF/dI
+    const double mu = E.mu, I = E.I;
+    double dFdmu, dFdI;
+    if (spec_.form == Form::dynamic) {
+      dFdmu = -1.0;
+      dFdI = mat.b * mat.alpha * std::pow(I, mat.alpha - 1.0);
+    } else if (mu <= mat.mu_s) {
+      dFdmu = -1.0;
+      dFdI = 0.0;
+    } else {
+      const double r = rheology::inertial_loc(mat, mu) / I;
+      dFdmu = mat.alpha * (1.0 - r) - r;
+      dFdI = mat.alpha * (mu - mat.mu_s) * r / I;
+    }
+    const double sg = s_[i] * E.g;  // dI = s g (dmu + mu du)
+    for (int k = 0; k < 3; ++k) {
+      const int j = i - 1 + k;
+      if (j < 0 || j >= n_) continue;
+      const double dmu = E.dmudw[k];
+      J.add(row, iw(j), dFdmu * dmu + dFdI * sg * dmu);
+    }
+    double diag = dFdmu * E.dmudu + dFdI * sg * (E.dmudu + mu);
+    if (!spec_.g_source.empty()) diag += spec_.g_source[i] / E.g;
+    if (spec_.form == Form::dynamic) diag += cj * mat.t0;
+    for (int k = 0; k < 3; ++k) {
+      const int j = i - 1 + k;
+      if (j < 0 || j >= n_) continue;
+      double v = -A2d2 * dLdu[k];
+      if (k == 1) v += diag;
+      J.add(row, iu(j), v);
+    }
+  }
+  return 0;
+}
+
+void AntiPlaneModel::solve_momentum(double* y) const {
+  const auto& xf = axis_.faces();
+  std::vector<double> a(n_, 0.0), b(n_, 0.0), c(n_, 0.0), r(n_, 0.0), g(n_);
+  for (int i = 0; i < n_; ++i) g[i] = std::exp(y[iu(i)]);
+  for (int f = 1; f < n_; ++f) {
+    const int l = f - 1, rr = f;
+    const double cf = am_[f] / ((xf[f] - x_[l]) * g[l] / spec_.P[l] + (x_[rr] - xf[f]) * g[rr] / spec_.P[rr]);
+    b[l] -= cf;
+    c[l] += cf;
+    b[rr] -= cf;
+    a[rr] += cf;
+  }
+  const VelocityBC* bcs[2] = {&spec_.w_lo, &spec_.w_hi};
+  for (int side = 0; side < 2; ++side) {
+    const int f = side == 0 ? 0 : n_, cell = side == 0 ? 0 : n_ - 1;
+    if (bcs[side]->kind == VelocityBC::velocity) {
+      const double cb = am_[f] * spec_.P[cell] / (g[cell] * std::abs(x_[cell] - xf[f]));
+      b[cell] -= cb;
+      r[cell] -= cb * bcs[side]->value;
+    } else if (bcs[side]->kind == VelocityBC::traction) {
+      r[cell] -= at_[f] * bcs[side]->value;
+    }
+  }
+  for (int i = 0; i < n_; ++i)
+    if (!spec_.body_force.empty()) r[i] -= spec_.body_force[i] * Vm_[i];
+  // Thomas algorithm (the matrix is diagonally dominant with at least one Dirichlet row).
+  for (int i = 1; i < n_; ++i) {
+    const double m = a[i] / b[i - 1];
+    b[i] -= m * c[i - 1];
+    r[i] -= m * r[i - 1];
+  }
+  y[iw(n_ - 1)] = r[n_ - 1] / b[n_ - 1];
+  for (int i = n_ - 2; i >= 0; --i) y[iw(i)] = (r[i] - c[i] * y[iw(i + 1)]) / b[i];
+}
+
+Fields AntiPlaneModel::fields(const double* y) const {
+  std::vector<Eval> e;
+  evaluate(y, e);
+  Fields out;
+  const Material& mat = spec_.material;
+  out.w.resize(n_);
+  out.g.resize(n_);
+  out.mu.resize(n_);
+  out.gdot.resize(n_);
+  out.I.resize(n_);
+  out.xi.resize(n_);
+  out.g_loc.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    out.w[i] = y[iw(i)];
+    out.g[i] = e[i].g;
+    out.mu[i] = e[i].mu;
+    out.gdot[i] = e[i].mu * e[i].g;
+    out.I[i] = e[i].I;
+    out.xi[i] = rheology::xi(mat, e[i].mu);
+    out.g_loc[i] = rheology::g_loc(mat, e[i].mu, P_eff_[i]);
+  }
+  return out;
+}
+
+double AntiPlaneModel::wall_flux(const double* y, int side) const {
+  const int f = side == 0 ? 0 : n_, cell = side == 0 ? 0 : n_ - 1;
+  const VelocityBC& bc = side == 0 ? spec_.w_lo : spec_.w_hi;
+  const auto& xf = axis_.faces();
+  switch (bc.kind) {
+    case VelocityBC::velocity: {
+      const double g = std::exp(y[iu(cell)]);
+      const double c = am_[f] * spec_.P[cell] / (g * std::abs(x_[cell] - xf[f]));
+      // a_f k dw/dx at the wall, dw/dx from the one-sided difference
+      return side == 0 ? c * (y[iw(cell)] - bc.value) : c * (bc.value - y[iw(cell)]);
+    }
+    case VelocityBC::traction: return at_[f] * (side == 0 ? -bc.value : bc.value);
+    case VelocityBC::free: return 0.0;
+  }
+  return nan_value;
+}
+
+double AntiPlaneModel::wall_shear_stress(const double* y, int side) const {
+  const int f = side == 0 ? 0 : n_;
+  return wall_flux(y, side) / at_[f];
+}
+
+}  // namespace ngf

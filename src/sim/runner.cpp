@@ -1,0 +1,281 @@
+// The run loop (see include/ngf/sim/runner.hpp).
+#include "ngf/sim/runner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fmt/core.h>
+
+#include "ngf/errors.hpp"
+#include "ngf/solvers/kinsol_driver.hpp"
+#include "ngf/version.hpp"
+
+namespace ngf {
+
+namespace {
+
+double max_log_g(const std::vector<double>& y, int n) {
+  double m = -INFINITY;
+  for (int i = 0; i < n; ++i) m = std::max(m, y[AntiPlaneModel::iu(i)]);
+  return m;
+}
+
+// max over cells of |t0 dg/dt| / g = |t0 du/dt|: a relative rate, the steady-state measure.
+double steady_measure(const AntiPlaneModel& model, const double* yp) {
+  double m = 0.0;
+  for (int i = 0; i < model.n(); ++i) m = std::max(m, std::abs(yp[AntiPlaneModel::iu(i)]));
+  return m * model.spec().material.t0;
+}
+
+bool all_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+nlohmann::json stats_json(const SolverStats& s) {
+  return {{"steps", s.steps},           {"residual_evals", s.residual_evals}, {"jacobian_evals", s.jacobian_evals},
+          {"newton_iters", s.newton_iters}, {"error_test_fails", s.error_test_fails},
+          {"convergence_fails", s.convergence_fails}, {"wall_seconds", s.wall_seconds}};
+}
+
+}  // namespace
+
+RunOutput run_case(Case& c) {
+  const auto t_start = std::chrono::steady_clock::now();
+  SceneSetup scene = build_scene(c);
+  AntiPlaneModel model(scene.spec);
+  const Material& mat = scene.spec.material;
+  const int n = model.n();
+  const std::string mode = c.str("case.mode");
+
+  KinsolOptions kopt;
+  kopt.ftol = c.number("solver.ftol");
+  kopt.max_iters = static_cast<int>(c.integer("solver.max_iters"));
+  if (!(kopt.ftol > 0.0 && kopt.ftol < 1.0)) throw InputError("solver.ftol must lie in (0, 1)");
+  if (kopt.max_iters < 1) throw InputError("solver.max_iters must be at least 1");
+  const double arrest_log_g = std::log(c.number("solver.arrest_ratio") * scene.g_nominal);
+
+  RunOutput out;
+  std::vector<double> y;
+  std::string path;
+  SolverStats ida_stats, kin_stats;
+  double t_final = 0.0;
+  double polish_dw = NAN, polish_dlng = NAN;
+  ResultData& data = out.data;
+
+  if (mode == "steady") {
+    const KinsolResult r = steady_solve(model, scene.y0, kopt, mat.t0, &path);
+    y = r.y;
+    kin_stats = r.stats;
+    if (max_log_g(y, n) < arrest_log_g)
+      throw SolverError("the steady solve landed on g = 0 (no flow): max g is below solver.arrest_ratio times "
+                        "the nominal fluidity", 0, 0.0,
+                        "the scene is below its flow onset; run mode = \"transient-to-steady\" to confirm the arrest");
+    out.state = "steady";
+  } else {
+    IdaOptions iopt;
+    iopt.rtol = c.number("solver.rtol");
+    iopt.atol = c.number("solver.atol");
+    if (!(iopt.rtol > 0.0 && iopt.rtol < 1.0)) throw InputError("solver.rtol must lie in (0, 1)");
+    if (!(iopt.atol > 0.0)) throw InputError("solver.atol must be positive");
+    if (c.is_auto("solver.t_end")) c.resolve("solver.t_end", 1e4 * mat.t0);
+    iopt.t_end = c.number("solver.t_end");
+    if (!(iopt.t_end > 0.0)) throw InputError("solver.t_end must be positive (s)");
+    iopt.max_steps = c.integer("solver.max_steps");
+    if (iopt.max_steps < 1) throw InputError("solver.max_steps must be at least 1");
+    iopt.output_times = c.list("solver.output_times");
+    if (iopt.output_times.empty()) {
+      const long n_out = c.integer("solver.n_out");
+      if (n_out < 2) throw InputError("solver.n_out must be at least 2");
+      const double t_first = std::min(1e-3 * mat.t0, iopt.t_end / n_out);
+      iopt.output_times.push_back(0.0);
+      for (long k = 0; k < n_out; ++k)
+        iopt.output_times.push_back(t_first * std::pow(iopt.t_end / t_first, static_cast<double>(k) / (n_out - 1)));
+    }
+    for (std::size_t k = 0; k < iopt.output_times.size(); ++k) {
+      const double t = iopt.output_times[k];
+      if (!(t >= 0.0 && t <= iopt.t_end) || (k > 0 && !(t > iopt.output_times[k - 1])))
+        throw InputError("solver.output_times must increase and lie in [0, solver.t_end]");
+    }
+    const bool snapshots = c.flag("output.snapshots");
+    std::vector<double> s_ratio, s_tau, s_torque, s_maxg, s_q, s_meas, snap_w, snap_g;
+    auto on_output = [&](double t, const double* yy, const double* yp) {
+      std::vector<double> v(yy, yy + model.size());
+      const Diagnostics d = diagnose(scene, model, v);
+      data.times.push_back(t);
+      s_ratio.push_back(d.wall_stress_ratio);
+      s_tau.push_back(d.wall_shear_stress);
+      s_torque.push_back(d.torque_per_height);
+      s_maxg.push_back(d.max_g);
+      s_q.push_back(d.flow_rate);
+      s_meas.push_back(steady_measure(model, yp));
+      if (snapshots)
+        for (int i = 0; i < n; ++i) {
+          snap_w.push_back(yy[AntiPlaneModel::iw(i)]);
+          snap_g.push_back(std::exp(yy[AntiPlaneModel::iu(i)]));
+        }
+    };
+    const bool to_steady = mode == "transient-to-steady";
+    const double ss_tol = c.number("solver.ss_tol");
+    if (!(ss_tol > 0.0)) throw InputError("solver.ss_tol must be positive");
+    bool arrested = false, steady = false;
+    auto monitor = [&](double, const double* yy, const double* yp) {
+      double mlg = -INFINITY;
+      for (int i = 0; i < n; ++i) mlg = std::max(mlg, yy[AntiPlaneModel::iu(i)]);
+      if (mlg < arrest_log_g) {
+        arrested = true;
+        return true;
+      }
+      if (to_steady && steady_measure(model, yp) < ss_tol) {
+        steady = true;
+        return true;
+      }
+      return false;
+    };
+    const IdaResult r = integrate(model, scene.y0, iopt, on_output, monitor);
+    ida_stats = r.stats;
+    y = r.y;
+    t_final = r.t;
+    // the final state is always part of the series
+    if (data.times.empty() || data.times.back() < r.t) on_output(r.t, r.y.data(), r.yp.data());
+    data.series_scalars = {{"wall_stress_ratio", "1", s_ratio}, {"wall_shear_stress", "Pa", s_tau},
+                           {"max_g", "1/s", s_maxg},           {"flow_rate", "m^2/s", s_q},
+                           {"steady_measure", "1", s_meas}};
+    if (scene.spec.geometry == Geometry::axisymmetric)
+      data.series_scalars.push_back({"torque_per_height", "N m/m", s_torque});
+    if (snapshots) {
+      data.series_fields.push_back({"w", scene.w_unit, snap_w});
+      data.series_fields.push_back({"g", "1/s", snap_g});
+    }
+    if (arrested) {
+      out.state = "arrested";
+      path = fmt::format("IDA to t = {:.6g} s; g collapsed towards 0 (arrest)", r.t);
+    } else if (to_steady) {
+      if (!steady)
+        throw SolverError(fmt::format("no steady state by t = {:.6g} s: the steady measure max|t0 dg/dt|/g stayed above "
+                                      "solver.ss_tol = {:.3g}", r.t, ss_tol),
+                          0, r.t, "raise solver.t_end, or loosen solver.ss_tol");
+      path = fmt::format("IDA to steady state at t = {:.6g} s", r.t);
+      if (c.flag("solver.polish")) {
+        const KinsolResult k = kinsol_solve(model, y, kopt);
+        kin_stats = k.stats;
+        if (!k.converged)
+          throw SolverError(fmt::format("KINSOL polish of the detected steady state did not converge (flag {}, residual {:.3g})",
+                                        k.flag, k.residual_norm),
+                            k.flag, r.t, "tighten solver.ss_tol so that the transient gets closer to steady state");
+        polish_dw = 0.0;
+        polish_dlng = 0.0;
+        for (int i = 0; i < n; ++i) {
+          polish_dw = std::max(polish_dw, std::abs(k.y[AntiPlaneModel::iw(i)] - y[AntiPlaneModel::iw(i)]));
+          polish_dlng = std::max(polish_dlng, std::abs(k.y[AntiPlaneModel::iu(i)] - y[AntiPlaneModel::iu(i)]));
+        }
+        y = k.y;
+        path += " + KINSOL polish";
+      }
+      out.state = "steady";
+    } else {
+      out.state = "transient";
+      path = fmt::format("IDA to t = {:.6g} s", r.t);
+    }
+  }
+  const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+  // Verification: our own residual, finite values, flowing.
+  if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final, "report this case");
+  const double res_norm = steady_residual_norm(model, y);
+  if (out.state == "steady") {
+    out.converged = res_norm <= kopt.ftol;
+    if (!out.converged)
+      throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > solver.ftol = {:.3g}", res_norm, kopt.ftol));
+  } else {
+    out.converged = out.state == "transient";  // a transient run that reached its end time
+  }
+  out.y = y;
+
+  const Fields f = model.fields(y.data());
+  const Diagnostics d = diagnose(scene, model, y);
+  std::vector<double> w_norm(n);
+  for (int i = 0; i < n; ++i) w_norm[i] = f.w[i] / d.w_wall;
+  std::vector<double> I(n), P = scene.spec.P;
+  for (int i = 0; i < n; ++i) I[i] = f.I[i];
+
+  // summary
+  nlohmann::json& s = out.summary;
+  s["ngf_version"] = ngf::version;
+  s["case"] = c.name();
+  s["scene"] = scene.scene;
+  s["form"] = c.str("case.form");
+  s["mode"] = mode;
+  s["state"] = out.state;
+  s["converged"] = out.converged;
+  s["flowing"] = out.state != "arrested";
+  s["residual_max_norm"] = res_norm;
+  s["solve_path"] = path;
+  s["solve_wall_time_s"] = solve_seconds;
+  s["w_name"] = scene.w_name;
+  s["w_unit"] = scene.w_unit;
+  s["w_wall"] = d.w_wall;
+  s["wall_stress_ratio"] = d.wall_stress_ratio;
+  s["wall_shear_stress_Pa"] = d.wall_shear_stress;
+  if (scene.spec.geometry == Geometry::axisymmetric) s["torque_per_height_N"] = d.torque_per_height;
+  s["flow_rate_m2_per_s"] = d.flow_rate;
+  s["max_g_per_s"] = d.max_g;
+  if (mode != "steady") s["t_final_s"] = t_final;
+  if (!std::isnan(polish_dw)) s["polish_change"] = {{"max_dw_over_w_wall", polish_dw / std::abs(d.w_wall)}, {"max_dln_g", polish_dlng}};
+  s["grid"] = {{"n", n}, {"min_width_m", model.axis().min_width()}, {"max_width_m", model.axis().max_width()}};
+  s["stats"] = {{"ida", stats_json(ida_stats)}, {"kinsol", stats_json(kin_stats)}};
+  nlohmann::json probes = nlohmann::json::array();
+  const auto& xc = model.axis().centres();
+  std::vector<double> ln_g(n);  // g is interpolated in log space: it spans decades
+  for (int i = 0; i < n; ++i) ln_g[i] = std::log(f.g[i]);
+  for (double x : scene.probes)
+    probes.push_back({{scene.coordinate + "_m", x},
+                      {"w_norm", interpolate(xc, w_norm, x)},
+                      {"g_per_s", std::exp(interpolate(xc, ln_g, x))},
+                      {"mu", interpolate(xc, f.mu, x)}});
+  s["probes"] = probes;
+
+  // result data
+  data.string_attrs = {{"ngf_version", ngf::version}, {"scene", scene.scene}, {"form", c.str("case.form")},
+                       {"mode", mode}, {"geometry", to_string(scene.spec.geometry)}, {"coordinate", scene.coordinate},
+                       {"w_name", scene.w_name}, {"w_unit", scene.w_unit}, {"state", out.state},
+                       {"solve_path", path}};
+  data.double_attrs = {{"w_wall", d.w_wall}, {"mu_s", mat.mu_s}, {"residual_max_norm", res_norm}};
+  data.int_attrs = {{"converged", out.converged ? 1 : 0}};
+  data.centres = xc;
+  data.faces = model.axis().faces();
+  data.fields = {{"w", scene.w_unit, f.w}, {"w_norm", "1", w_norm}, {"g", "1/s", f.g},  {"mu", "1", f.mu},
+                 {"P", "Pa", P},           {"gdot", "1/s", f.gdot}, {"I", "1", I},     {"xi", "m", f.xi},
+                 {"g_loc", "1/s", f.g_loc}};
+  if (c.flag("output.local_solution")) {
+    const LocalSolution loc = local_solution(scene.spec);
+    std::vector<double> lw(n);
+    for (int i = 0; i < n; ++i) lw[i] = loc.w[i] / d.w_wall;
+    data.local = {{"w", scene.w_unit, loc.w}, {"w_norm", "1", lw}, {"g", "1/s", loc.g}, {"mu", "1", loc.mu}};
+  }
+  data.case_text = c.resolved_toml();
+  data.stats = {{"ida_steps", double(ida_stats.steps)},
+                {"ida_residual_evals", double(ida_stats.residual_evals)},
+                {"ida_jacobian_evals", double(ida_stats.jacobian_evals)},
+                {"ida_newton_iters", double(ida_stats.newton_iters)},
+                {"kinsol_newton_iters", double(kin_stats.newton_iters)},
+                {"kinsol_residual_evals", double(kin_stats.residual_evals)},
+                {"kinsol_jacobian_evals", double(kin_stats.jacobian_evals)},
+                {"solve_wall_time_s", solve_seconds}};
+  for (const auto& fld : data.fields)
+    if (!all_finite(fld.values))
+      throw SolverError("field '" + fld.name + "' has non-finite values; no output written", 0, t_final);
+  return out;
+}
+
+RunOutput run_and_write(Case& c, const std::string& dir) {
+  RunOutput out = run_case(c);
+  std::filesystem::create_directories(dir);
+  const std::string base = (std::filesystem::path(dir) / c.name()).string();
+  write_text_atomic(base + ".resolved.toml", c.resolved_toml());
+  write_hdf5(base + ".h5", out.data);
+  write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), out.summary.dump(2) + "\n");
+  return out;
+}
+
+}  // namespace ngf

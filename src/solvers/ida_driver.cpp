@@ -1,0 +1,149 @@
+// IDA driver: the set-up calls in one fixed order, every return value checked; the residual
+// and Jacobian callbacks never let an exception escape.
+#include "ngf/solvers/ida_driver.hpp"
+
+#include <ida/ida.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/core.h>
+
+#include "ngf/errors.hpp"
+#include "sundials_common.hpp"
+
+namespace ngf {
+
+namespace {
+
+int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
+  try {
+    const auto* sys = static_cast<const DaeSystem*>(user);
+    return sys->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r));
+  } catch (...) {
+    return -1;
+  }
+}
+
+int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatrix J, void* user,
+                 N_Vector, N_Vector, N_Vector) {
+  try {
+    const auto* sys = static_cast<const DaeSystem*>(user);
+    return detail::fill_jacobian(*sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J);
+  } catch (...) {
+    return -1;
+  }
+}
+
+struct IdaMem {
+  void* mem = nullptr;
+  explicit IdaMem(SUNContext ctx) : mem(IDACreate(ctx)) {
+    if (!mem) throw SolverError("IDACreate failed");
+  }
+  ~IdaMem() { IDAFree(&mem); }
+};
+
+std::string ida_advice(int flag) {
+  switch (flag) {
+    case IDA_TOO_MUCH_WORK: return "raise solver.max_steps or shorten solver.t_end";
+    case IDA_ERR_FAIL:
+    case IDA_CONV_FAIL:
+      return "the solution may be singular here (e.g. g collapsing to 0); try a finer grid, "
+             "tighter solver.rtol, or a different initial state";
+    case IDA_TOO_MUCH_ACC: return "solver.rtol is too small for double precision";
+    default: return "check the case parameters";
+  }
+}
+
+}  // namespace
+
+IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptions& opt,
+                    const OutputFn& on_output, const MonitorFn& monitor) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const long n = sys.size();
+  if (static_cast<long>(y0.size()) != n) throw SolverError("integrate: initial state has wrong size");
+  if (!sys.is_transient()) throw InputError("this form has no time derivative: use mode = \"steady\"");
+  detail::Context ctx;
+  detail::Vector y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx), atol(n, ctx.ctx);
+  std::copy(y0.begin(), y0.end(), y.data());
+  std::fill(yp.data(), yp.data() + n, 0.0);
+  sys.differential_ids(id.data());
+  sys.unknown_scales(atol.data());
+  for (long k = 0; k < n; ++k) atol.data()[k] *= opt.atol;
+
+  IdaMem ida(ctx.ctx);
+  void* mem = ida.mem;
+  detail::check_flag(IDAInit(mem, ida_residual, 0.0, y.v, yp.v), "IDAInit");
+  detail::check_flag(IDASVtolerances(mem, opt.rtol, atol.v), "IDASVtolerances");
+  detail::check_flag(IDASetUserData(mem, const_cast<DaeSystem*>(&sys)), "IDASetUserData");
+  detail::LinearAlgebra la(sys, y.v, ctx.ctx);
+  detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");
+  detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
+  detail::check_flag(IDASetId(mem, id.v), "IDASetId");
+  detail::check_flag(IDASetStopTime(mem, opt.t_end), "IDASetStopTime");
+  // One-step mode: IDASetMaxNumSteps counts per call, so the total is capped below.
+  detail::check_flag(IDASetMaxNumSteps(mem, opt.max_steps), "IDASetMaxNumSteps");
+  if (opt.h_init > 0) detail::check_flag(IDASetInitStep(mem, opt.h_init), "IDASetInitStep");
+
+  const double t_ic = opt.output_times.empty() ? opt.t_end : opt.output_times.front();
+  int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, std::min(t_ic, opt.t_end));
+  if (flag < 0)
+    throw SolverError(fmt::format("IDACalcIC could not find consistent initial values (flag {})", flag), flag,
+                      0.0, "the initial state may be far from admissible; check initial.g");
+  detail::check_flag(IDAGetConsistentIC(mem, y.v, yp.v), "IDAGetConsistentIC");
+
+  IdaResult res;
+  std::size_t next_out = 0;
+  detail::Vector yo(n, ctx.ctx), ypo(n, ctx.ctx);
+  // An output time at 0 is the consistent initial state.
+  while (next_out < opt.output_times.size() && opt.output_times[next_out] <= 0.0) {
+    if (on_output) on_output(0.0, y.data(), yp.data());
+    ++next_out;
+  }
+  double t = 0.0;
+  long steps = 0;
+  while (t < opt.t_end) {
+    flag = IDASolve(mem, opt.t_end, &t, y.v, yp.v, IDA_ONE_STEP);
+    if (flag < 0)
+      throw SolverError(fmt::format("IDA failed at t = {:.6g} s (flag {})", t, flag), flag, t, ida_advice(flag));
+    ++steps;
+    while (next_out < opt.output_times.size() && opt.output_times[next_out] <= t) {
+      const double to = opt.output_times[next_out];
+      detail::check_flag(IDAGetDky(mem, to, 0, yo.v), "IDAGetDky");
+      detail::check_flag(IDAGetDky(mem, to, 1, ypo.v), "IDAGetDky");
+      if (on_output) on_output(to, yo.data(), ypo.data());
+      ++next_out;
+    }
+    if (monitor && monitor(t, y.data(), yp.data())) {
+      res.stopped_by_monitor = true;
+      break;
+    }
+    if (flag == IDA_TSTOP_RETURN) break;
+    if (steps >= opt.max_steps)
+      throw SolverError(fmt::format("IDA reached solver.max_steps = {} at t = {:.6g} s", opt.max_steps, t),
+                        IDA_TOO_MUCH_WORK, t, ida_advice(IDA_TOO_MUCH_WORK));
+  }
+  res.t = t;
+  res.y.assign(y.data(), y.data() + n);
+  res.yp.assign(yp.data(), yp.data() + n);
+  long v = 0;
+  IDAGetNumSteps(mem, &v);
+  res.stats.steps = v;
+  IDAGetNumResEvals(mem, &v);
+  res.stats.residual_evals = v;
+  IDAGetNumJacEvals(mem, &v);
+  res.stats.jacobian_evals = v;
+  IDAGetNumNonlinSolvIters(mem, &v);
+  res.stats.newton_iters = v;
+  IDAGetNumErrTestFails(mem, &v);
+  res.stats.error_test_fails = v;
+  IDAGetNumNonlinSolvConvFails(mem, &v);
+  res.stats.convergence_fails = v;
+  IDAGetNumLinSolvSetups(mem, &v);
+  res.stats.linear_setups = v;
+  res.stats.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return res;
+}
+
+}  // namespace ngf

@@ -1,0 +1,191 @@
+// KINSOL driver and pseudo-transient continuation (see kinsol_driver.hpp).
+#include "ngf/solvers/kinsol_driver.hpp"
+
+#include <kinsol/kinsol.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/core.h>
+#include <limits>
+
+#include "ngf/errors.hpp"
+#include "sundials_common.hpp"
+
+namespace ngf {
+
+namespace {
+
+struct KinUser {
+  const DaeSystem* sys;
+  double dt;                       // 0: steady
+  const std::vector<double>* y_ref;
+  std::vector<double> yp;
+};
+
+int kin_residual(N_Vector u, N_Vector f, void* user) {
+  try {
+    auto* U = static_cast<KinUser*>(user);
+    const double* y = N_VGetArrayPointer(u);
+    const double* yp = nullptr;
+    if (U->dt > 0) {
+      for (std::size_t k = 0; k < U->yp.size(); ++k) U->yp[k] = (y[k] - (*U->y_ref)[k]) / U->dt;
+      yp = U->yp.data();
+    }
+    return U->sys->residual(0.0, y, yp, N_VGetArrayPointer(f));
+  } catch (...) {
+    return -1;
+  }
+}
+
+int kin_jacobian(N_Vector u, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector) {
+  try {
+    auto* U = static_cast<KinUser*>(user);
+    const double cj = U->dt > 0 ? 1.0 / U->dt : 0.0;
+    return detail::fill_jacobian(*U->sys, 0.0, cj, N_VGetArrayPointer(u), nullptr, J);
+  } catch (...) {
+    return -1;
+  }
+}
+
+struct KinMem {
+  void* mem = nullptr;
+  explicit KinMem(SUNContext ctx) : mem(KINCreate(ctx)) {
+    if (!mem) throw SolverError("KINCreate failed");
+  }
+  ~KinMem() { KINFree(&mem); }
+};
+
+double scaled_max(const DaeSystem& sys, const std::vector<double>& F) {
+  std::vector<double> s(sys.size());
+  sys.residual_scales(s.data());
+  double m = 0.0;
+  for (std::size_t k = 0; k < F.size(); ++k) {
+    const double v = std::abs(F[k]) / s[k];
+    if (!std::isfinite(v)) return std::numeric_limits<double>::infinity();
+    m = std::max(m, v);
+  }
+  return m;
+}
+
+}  // namespace
+
+double steady_residual_norm(const DaeSystem& sys, const std::vector<double>& y) {
+  std::vector<double> F(sys.size());
+  if (sys.residual(0.0, y.data(), nullptr, F.data()) != 0) return std::numeric_limits<double>::infinity();
+  return scaled_max(sys, F);
+}
+
+KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const long n = sys.size();
+  detail::Context ctx;
+  detail::Vector u(n, ctx.ctx), uscale(n, ctx.ctx), fscale(n, ctx.ctx);
+  std::copy(y0.begin(), y0.end(), u.data());
+  sys.unknown_scales(uscale.data());
+  sys.residual_scales(fscale.data());
+  for (long k = 0; k < n; ++k) {
+    uscale.data()[k] = 1.0 / uscale.data()[k];
+    fscale.data()[k] = 1.0 / fscale.data()[k];
+  }
+  KinUser user{&sys, opt.dt, opt.y_ref, std::vector<double>(opt.dt > 0 ? n : 0)};
+  KinMem kin(ctx.ctx);
+  void* mem = kin.mem;
+  detail::check_flag(KINInit(mem, kin_residual, u.v), "KINInit");
+  detail::check_flag(KINSetUserData(mem, &user), "KINSetUserData");
+  detail::LinearAlgebra la(sys, u.v, ctx.ctx);
+  detail::check_flag(KINSetLinearSolver(mem, la.LS, la.A), "KINSetLinearSolver");
+  detail::check_flag(KINSetJacFn(mem, kin_jacobian), "KINSetJacFn");
+  detail::check_flag(KINSetMaxSetupCalls(mem, 1), "KINSetMaxSetupCalls");  // exact Newton
+  detail::check_flag(KINSetFuncNormTol(mem, opt.ftol), "KINSetFuncNormTol");
+  detail::check_flag(KINSetScaledStepTol(mem, opt.steptol), "KINSetScaledStepTol");
+  detail::check_flag(KINSetNumMaxIters(mem, opt.max_iters), "KINSetNumMaxIters");
+  detail::check_flag(KINSetMaxBetaFails(mem, 50), "KINSetMaxBetaFails");
+  KinsolResult res;
+  res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
+  res.y.assign(u.data(), u.data() + n);
+  res.residual_norm = steady_residual_norm(sys, res.y);
+  if (opt.dt > 0) {  // convergence of the pseudo-transient step itself
+    detail::Vector F(n, ctx.ctx);
+    const bool ok = kin_residual(u.v, F.v, &user) == 0;
+    res.converged = ok && scaled_max(sys, std::vector<double>(F.data(), F.data() + n)) <= opt.ftol;
+  } else {
+    res.converged = res.residual_norm <= opt.ftol;
+  }
+  long v = 0;
+  KINGetNumNonlinSolvIters(mem, &v);
+  res.stats.newton_iters = v;
+  KINGetNumFuncEvals(mem, &v);
+  res.stats.residual_evals = v;
+  KINGetNumJacEvals(mem, &v);
+  res.stats.jacobian_evals = v;
+  res.stats.linear_setups = v;
+  res.stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return res;
+}
+
+KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt,
+                          double time_scale, std::string* path) {
+  auto add = [](SolverStats& a, const SolverStats& b) {
+    a.newton_iters += b.newton_iters;
+    a.residual_evals += b.residual_evals;
+    a.jacobian_evals += b.jacobian_evals;
+    a.linear_setups += b.linear_setups;
+    a.steps += b.steps;
+    a.wall_seconds += b.wall_seconds;
+  };
+  KinsolResult direct = kinsol_solve(sys, y0, opt);
+  if (direct.converged) {
+    if (path) *path = "newton";
+    return direct;
+  }
+  // Pseudo-transient continuation: needs a time derivative to relax along.
+  if (!sys.is_transient())
+    throw SolverError(fmt::format("KINSOL did not converge (flag {}, residual {:.3g} > {:.3g})", direct.flag,
+                                  direct.residual_norm, opt.ftol),
+                      direct.flag, 0.0,
+                      "the reduced form is harder for Newton than the dynamic one: try a finer grid, "
+                      "or solve the dynamic form first");
+  SolverStats total = direct.stats;
+  std::vector<double> y = y0;
+  double dt = 1e-3 * time_scale;
+  double r_old = steady_residual_norm(sys, y);
+  const double r_start = r_old;
+  int step = 0;
+  const int max_steps = 400;
+  KinsolOptions ptc = opt;
+  ptc.max_iters = 20;
+  for (; step < max_steps; ++step) {
+    ptc.dt = dt;
+    ptc.y_ref = &y;
+    KinsolResult r = kinsol_solve(sys, y, ptc);
+    add(total, r.stats);
+    if (!r.converged) {
+      dt *= 0.25;
+      if (dt < 1e-12 * time_scale) break;
+      continue;
+    }
+    y = r.y;
+    const double r_new = r.residual_norm;
+    // Switched evolution relaxation: grow the step as the steady residual falls.
+    dt *= std::clamp(r_old / std::max(r_new, 1e-300), 0.5, 4.0);
+    r_old = r_new;
+    if (r_new < 1e-3 || dt > 1e6 * time_scale) {
+      KinsolResult fin = kinsol_solve(sys, y, opt);
+      add(total, fin.stats);
+      if (fin.converged) {
+        fin.stats = total;
+        if (path) *path = fmt::format("newton failed; pseudo-transient continuation ({} steps) + newton", step + 1);
+        return fin;
+      }
+    }
+  }
+  throw SolverError(fmt::format("no steady state found: Newton failed (flag {}, residual {:.3g}) and "
+                                "pseudo-transient continuation stalled after {} steps (residual {:.3g} from {:.3g})",
+                                direct.flag, direct.residual_norm, step, r_old, r_start),
+                    direct.flag, 0.0,
+                    "the scene may have no flowing steady state (below onset g collapses to 0); "
+                    "try mode = \"transient-to-steady\" to see the evolution");
+}
+
+}  // namespace ngf
