@@ -36,8 +36,12 @@ void record_failure(const std::string& dir, const std::string& name, const std::
   }
 }
 
-int describe(const std::string& path, const std::vector<std::string>& sets) {
+int describe(const std::string& path, const std::vector<std::string>& sets, bool template_only) {
   ngf::Case c = load(path, sets);
+  if (template_only) {
+    std::cout << c.template_toml();
+    return 0;
+  }
   ngf::SceneSetup s = ngf::build_scene(c);
   const ngf::Axis axis(s.spec.axis);
   std::cout << c.resolved_toml() << "\n";
@@ -76,6 +80,8 @@ int main(int argc, char** argv) {
   auto* desc = app.add_subcommand("describe", "print the resolved case, grid and derived scales (no solve)");
   desc->add_option("case", case_path, "case file (TOML)");
   desc->add_option("--set", sets, "override a case key (repeatable)")->take_all();
+  bool template_only = false;
+  desc->add_flag("--template", template_only, "print the case as a documented template (\"auto\" keys unresolved)");
 
   try {
     app.parse(argc, argv);
@@ -86,7 +92,7 @@ int main(int argc, char** argv) {
 
   std::string dir, name;
   try {
-    if (*desc) return describe(case_path, sets);
+    if (*desc) return describe(case_path, sets, template_only);
     ngf::Case c = load(case_path, sets);
     name = c.name();
     dir = !out_dir.empty() ? out_dir : !c.str("output.dir").empty() ? c.str("output.dir") : "out/" + c.name();

@@ -343,8 +343,11 @@ bool Case::is_auto(const std::string& key) const {
 bool Case::user_set(const std::string& key) const { return user_set_.count(key) > 0; }
 void Case::resolve(const std::string& key, double v) { resolved_[key] = v; }
 
-std::string Case::resolved_toml() const {
-  std::string out = fmt::format("# Resolved case '{}' (scene {}): every key the scene uses, with the value used.\n", name_, scene_);
+std::string Case::resolved_toml() const { return to_toml(true); }
+
+std::string Case::to_toml(bool resolved) const {
+  std::string out = resolved ? fmt::format("# Resolved case '{}' (scene {}): every key the scene uses, with the value used.\n", name_, scene_)
+                             : fmt::format("# Case '{}' (scene {}): every key the scene uses, with its unit and default.\n", name_, scene_);
   std::string section;
   for (const auto& k : case_schema()) {
     if (!applies(k, scene_)) continue;
@@ -354,11 +357,12 @@ std::string Case::resolved_toml() const {
       section = sec;
     }
     CaseValue v = values_.at(k.key);
-    if (auto it = resolved_.find(k.key); it != resolved_.end()) v = it->second;
+    if (auto it = resolved_.find(k.key); resolved && it != resolved_.end()) v = it->second;
     std::string val = format_value(v);
-    if (val == "nan") val = "nan  # not set";
+    if (val == "nan") val = "nan";  // TOML's not-a-number: the key is not set
+    out += fmt::format("# {}{}\n", k.doc, k.unit.empty() ? "" : " [" + k.unit + "]");
     out += fmt::format("{} = {}", k.key.substr(k.key.find('.') + 1), val);
-    out += fmt::format("  # {}{}\n", k.unit.empty() ? "" : "[" + k.unit + "] ", user_set(k.key) ? "(set)" : "(default)");
+    out += resolved ? fmt::format("  # {}\n", user_set(k.key) ? "set" : "default") : "\n";
   }
   return out;
 }

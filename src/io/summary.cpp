@@ -12,7 +12,9 @@ std::string summary_text(const nlohmann::json& s) {
   out += fmt::format("ngf {}: case '{}' ({} scene, {} form, mode {})\n", s["ngf_version"].get<std::string>(),
                      s["case"].get<std::string>(), s["scene"].get<std::string>(), s["form"].get<std::string>(),
                      s["mode"].get<std::string>());
-  line("state", s["state"].get<std::string>() + (s["converged"].get<bool>() ? " (verified)" : " (NOT verified)"));
+  const std::string state = s["state"].get<std::string>();
+  line("state", state + (state == "steady" ? (s["converged"].get<bool>() ? " (verified: residual check passed)" : " (NOT verified)")
+                         : state == "transient" ? " (end time reached)" : " (g collapsed towards 0: no flow)"));
   line("solve path", s["solve_path"].get<std::string>());
   line("residual max-norm", num("residual_max_norm"));
   line("w_wall", num("w_wall") + " " + s["w_unit"].get<std::string>());

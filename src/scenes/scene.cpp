@@ -61,7 +61,7 @@ FluidityBC fluidity_bc(Case& c, const char* kind_key, const char* value_key) {
     bc.value = c.number(value_key);
     require(std::isfinite(bc.value) && bc.value >= 0.0, fmt::format("{} = {}: must be >= 0 (1/s)", value_key, bc.value));
   } else {
-    require(!c.user_set(value_key), fmt::format("{} is set but {} is not \"value\"", value_key, kind_key));
+    require(c.number(value_key) == 0.0, fmt::format("{} is set but {} is not \"value\"", value_key, kind_key));
   }
   return bc;
 }
@@ -112,13 +112,14 @@ SceneSetup build_scene(Case& c) {
     if (drive == "speed") {
       const double V = c.number("drive.wall_speed");
       require(std::isfinite(V) && V != 0.0, fmt::format("drive.wall_speed = {}: must be non-zero (m/s)", V));
-      require(!c.user_set("drive.wall_stress"), "drive.wall_stress is set but drive.kind = \"speed\"");
+      require(std::isnan(c.number("drive.wall_stress")), "drive.wall_stress is set but drive.kind = \"speed\"");
       s.w_hi = {VelocityBC::velocity, V};
     } else {
       const double tau = c.number("drive.wall_stress");
       require(std::isfinite(tau) && tau != 0.0,
               fmt::format("drive.wall_stress = {}: set a non-zero wall stress in Pa for drive.kind = \"stress\"", tau));
-      require(!c.user_set("drive.wall_speed"), "drive.wall_speed is set but drive.kind = \"stress\"");
+      require(!c.user_set("drive.wall_speed") || std::isnan(c.number("drive.wall_speed")),
+              "drive.wall_speed is set but drive.kind = \"stress\" (remove it or set it to nan)");
       s.w_hi = {VelocityBC::traction, tau};
     }
   } else if (out.scene == "annular") {
@@ -136,13 +137,14 @@ SceneSetup build_scene(Case& c) {
     if (drive == "speed") {
       const double w = c.number("drive.inner_speed");
       require(std::isfinite(w) && w != 0.0, fmt::format("drive.inner_speed = {}: must be non-zero (rad/s)", w));
-      require(!c.user_set("drive.inner_torque"), "drive.inner_torque is set but drive.kind = \"speed\"");
+      require(std::isnan(c.number("drive.inner_torque")), "drive.inner_torque is set but drive.kind = \"speed\"");
       s.w_lo = {VelocityBC::velocity, w};
     } else {
       const double T = c.number("drive.inner_torque");
       require(std::isfinite(T) && T != 0.0,
               fmt::format("drive.inner_torque = {}: set a non-zero torque per unit height in N m/m for drive.kind = \"torque\"", T));
-      require(!c.user_set("drive.inner_speed"), "drive.inner_speed is set but drive.kind = \"torque\"");
+      require(!c.user_set("drive.inner_speed") || std::isnan(c.number("drive.inner_speed")),
+              "drive.inner_speed is set but drive.kind = \"torque\" (remove it or set it to nan)");
       s.w_lo = {VelocityBC::traction, T / (2.0 * std::numbers::pi * Ri * Ri)};
     }
   } else if (out.scene == "chute") {

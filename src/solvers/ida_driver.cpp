@@ -35,6 +35,11 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
   }
 }
 
+// Keeps IDA's last error message for the SolverError text instead of printing it.
+void keep_ida_message(int, const char*, const char* function, char* msg, void* user) {
+  *static_cast<std::string*>(user) = fmt::format("{}: {}", function, msg);
+}
+
 struct IdaMem {
   void* mem = nullptr;
   explicit IdaMem(SUNContext ctx) : mem(IDACreate(ctx)) {
@@ -74,6 +79,8 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   IdaMem ida(ctx.ctx);
   void* mem = ida.mem;
   detail::check_flag(IDAInit(mem, ida_residual, 0.0, y.v, yp.v), "IDAInit");
+  std::string ida_message;
+  detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
   detail::check_flag(IDASVtolerances(mem, opt.rtol, atol.v), "IDASVtolerances");
   detail::check_flag(IDASetUserData(mem, const_cast<DaeSystem*>(&sys)), "IDASetUserData");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
@@ -85,10 +92,16 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   detail::check_flag(IDASetMaxNumSteps(mem, opt.max_steps), "IDASetMaxNumSteps");
   if (opt.h_init > 0) detail::check_flag(IDASetInitStep(mem, opt.h_init), "IDASetInitStep");
 
-  const double t_ic = opt.output_times.empty() ? opt.t_end : opt.output_times.front();
+  // IDACalcIC needs a time ahead of 0 to size its trial step: the first positive output time.
+  double t_ic = opt.t_end;
+  for (double t : opt.output_times)
+    if (t > 0.0) {
+      t_ic = std::min(t, opt.t_end);
+      break;
+    }
   int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, std::min(t_ic, opt.t_end));
   if (flag < 0)
-    throw SolverError(fmt::format("IDACalcIC could not find consistent initial values (flag {})", flag), flag,
+    throw SolverError(fmt::format("IDACalcIC could not find consistent initial values (flag {}; {})", flag, ida_message), flag,
                       0.0, "the initial state may be far from admissible; check initial.g");
   detail::check_flag(IDAGetConsistentIC(mem, y.v, yp.v), "IDAGetConsistentIC");
 
@@ -105,7 +118,7 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   while (t < opt.t_end) {
     flag = IDASolve(mem, opt.t_end, &t, y.v, yp.v, IDA_ONE_STEP);
     if (flag < 0)
-      throw SolverError(fmt::format("IDA failed at t = {:.6g} s (flag {})", t, flag), flag, t, ida_advice(flag));
+      throw SolverError(fmt::format("IDA failed at t = {:.6g} s (flag {}; {})", t, flag, ida_message), flag, t, ida_advice(flag));
     ++steps;
     while (next_out < opt.output_times.size() && opt.output_times[next_out] <= t) {
       const double to = opt.output_times[next_out];

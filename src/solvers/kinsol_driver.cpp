@@ -48,6 +48,9 @@ int kin_jacobian(N_Vector u, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vect
   }
 }
 
+// SUNDIALS messages are not printed: failures reach the user as SolverError with advice.
+void quiet_kin(int, const char*, const char*, char*, void*) {}
+
 struct KinMem {
   void* mem = nullptr;
   explicit KinMem(SUNContext ctx) : mem(KINCreate(ctx)) {
@@ -92,6 +95,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   KinMem kin(ctx.ctx);
   void* mem = kin.mem;
   detail::check_flag(KINInit(mem, kin_residual, u.v), "KINInit");
+  detail::check_flag(KINSetErrHandlerFn(mem, quiet_kin, nullptr), "KINSetErrHandlerFn");
   detail::check_flag(KINSetUserData(mem, &user), "KINSetUserData");
   detail::LinearAlgebra la(sys, u.v, ctx.ctx);
   detail::check_flag(KINSetLinearSolver(mem, la.LS, la.A), "KINSetLinearSolver");
@@ -167,8 +171,9 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     }
     y = r.y;
     const double r_new = r.residual_norm;
-    // Switched evolution relaxation: grow the step as the steady residual falls.
-    dt *= std::clamp(r_old / std::max(r_new, 1e-300), 0.5, 4.0);
+    // Switched evolution relaxation, with a floor on the growth: backward Euler is stable for
+    // any step, and the relaxation towards steady state can be slow while the residual stalls.
+    dt *= std::clamp(r_old / std::max(r_new, 1e-300), 2.0, 10.0);
     r_old = r_new;
     if (r_new < 1e-3 || dt > 1e6 * time_scale) {
       KinsolResult fin = kinsol_solve(sys, y, opt);

@@ -54,8 +54,11 @@ class Case {
 
   // The resolved case as TOML: every key the scene uses, with its value, unit and doc.
   std::string resolved_toml() const;
+  // The case as a documented template: like resolved_toml, but "auto" keys stay "auto".
+  std::string template_toml() const { return to_toml(false); }
 
  private:
+  std::string to_toml(bool resolved) const;
   void set_from_toml(const void* table);  // toml::table*
   void apply_override(const std::string& kv);
   void finish();  // fills defaults, validates
