@@ -47,6 +47,7 @@ add_library(ngf_core STATIC
   src/io/summary.cpp
   src/sim/diagnostics.cpp
   src/sim/runner.cpp
+  src/sim/bench.cpp
 )
 target_include_directories(ngf_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(ngf_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

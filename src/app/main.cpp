@@ -12,6 +12,7 @@
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/io/summary.hpp"
 #include "ngf/scenes/scene.hpp"
+#include "ngf/sim/bench.hpp"
 #include "ngf/sim/runner.hpp"
 #include "ngf/version.hpp"
 
@@ -22,12 +23,17 @@ ngf::Case load(const std::string& path, const std::vector<std::string>& sets) {
 }
 
 // Removes results of an earlier run of this case, so that a failure never leaves a valid-looking
-// result behind, and records the failure.
+// result behind, and records the failure in DIR/error.json. `name` may be empty when the case
+// could not be loaded; then only the summary is removed.
 void record_failure(const std::string& dir, const std::string& name, const std::string& kind, const std::string& msg) {
   namespace fs = std::filesystem;
-  if (dir.empty() || !fs::is_directory(dir)) return;
+  if (dir.empty()) return;
   std::error_code ec;
-  fs::remove(fs::path(dir) / (name + ".h5"), ec);
+  fs::create_directories(dir, ec);
+  if (!name.empty()) {
+    fs::remove(fs::path(dir) / (name + ".h5"), ec);
+    fs::remove(fs::path(dir) / (name + ".resolved.toml"), ec);
+  }
   fs::remove(fs::path(dir) / "summary.json", ec);
   nlohmann::json j = {{"case", name}, {"error", kind}, {"message", msg}};
   try {
@@ -83,6 +89,15 @@ int main(int argc, char** argv) {
   bool template_only = false;
   desc->add_flag("--template", template_only, "print the case as a documented template (\"auto\" keys unresolved)");
 
+  auto* bench = app.add_subcommand("bench", "time steady and transient-to-steady solves of the shipped 1D cases");
+  std::string cases_dir = "cases", csv = "out/bench/bench_1d.csv";
+  int repeats = 5;
+  long bench_n = 400;
+  bench->add_option("--cases", cases_dir, "directory of case files")->capture_default_str();
+  bench->add_option("--csv", csv, "CSV output")->capture_default_str();
+  bench->add_option("--repeats", repeats, "runs per case and mode (the minimum is reported)")->capture_default_str();
+  bench->add_option("--n", bench_n, "cells")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -90,12 +105,15 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : ngf::exit_input_error;
   }
 
-  std::string dir, name;
+  std::string dir = out_dir, name;
   try {
     if (*desc) return describe(case_path, sets, template_only);
+    if (*bench) return ngf::run_bench(cases_dir, csv, repeats, bench_n);
     ngf::Case c = load(case_path, sets);
     name = c.name();
     dir = !out_dir.empty() ? out_dir : !c.str("output.dir").empty() ? c.str("output.dir") : "out/" + c.name();
+    std::error_code ec;
+    std::filesystem::remove(std::filesystem::path(dir) / "error.json", ec);  // a stale failure record
     ngf::RunOutput r = ngf::run_and_write(c, dir);
     std::cout << ngf::summary_text(r.summary);
     std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", dir, name, dir);

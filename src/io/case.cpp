@@ -103,6 +103,8 @@ std::vector<KeyInfo> make_schema() {
       {"solver.ss_tol", KeyType::number, 1e-6, "",
        "steady-state detector: max over cells of |t0 dg/dt| / g below this ends a transient-to-steady run", {}, {}, {}},
       {"solver.polish", KeyType::boolean, true, "", "polish the detected steady state with KINSOL", {}, {}, {}},
+      {"solver.sequencing", KeyType::boolean, true, "",
+       "steady solves on more than 100 cells start from the solution on a 4 times coarser grid (recursively)", {}, {}, {}},
       {"solver.mu_eps", KeyType::number, 1e-9, "", "stress-ratio regularisation: mu = sqrt((gdot/g)^2 + mu_eps^2)", {}, {}, {}},
       {"solver.arrest_ratio", KeyType::number, 1e-12, "",
        "a state whose max g is below this times the nominal fluidity counts as arrested (g -> 0)", {}, {}, {}},
@@ -316,7 +318,13 @@ Case Case::load_file(const std::string& path, const std::vector<std::string>& ov
 }
 
 Case Case::builtin_default(const std::vector<std::string>& overrides) {
-  return from_string("[case]\nscene = \"annular\"\nname = \"default_annular\"\n", "default_annular", overrides);
+  // named after its scene unless overridden: default_annular, or default_chute with --set case.scene=chute
+  Case c = from_string("[case]\nscene = \"annular\"\n", "", overrides);
+  if (!c.user_set("case.name")) {
+    c.name_ = "default_" + c.scene_;
+    c.values_["case.name"] = c.name_;
+  }
+  return c;
 }
 
 const CaseValue& Case::value(const std::string& key) const {

@@ -38,6 +38,44 @@ nlohmann::json stats_json(const SolverStats& s) {
           {"convergence_fails", s.convergence_fails}, {"wall_seconds", s.wall_seconds}};
 }
 
+// Steady solve with grid sequencing: the solution on a 4 times coarser grid (itself found the
+// same way) is interpolated, ln g and w linearly, as the first guess. Newton then needs a few
+// iterations on the fine grid instead of many from the local-rheology estimate.
+KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const AntiPlaneModel& model,
+                              const KinsolOptions& kopt, std::string& path, int depth = 0) {
+  const int n = model.n();
+  std::vector<double> y0 = scene.y0;
+  std::string coarse_path;
+  SolverStats coarse_stats;
+  if (c.flag("solver.sequencing") && n > 100) {
+    const int nc = n / 4;
+    Case cc = c.with("grid.n=" + std::to_string(nc));
+    const SceneSetup sc = build_scene(cc);
+    const AntiPlaneModel mc(sc.spec);
+    const KinsolResult rc = steady_sequenced(cc, sc, mc, kopt, coarse_path, depth + 1);
+    coarse_stats = rc.stats;
+    const auto& xc = mc.axis().centres();
+    std::vector<double> wc(nc), uc(nc);
+    for (int i = 0; i < nc; ++i) {
+      wc[i] = rc.y[AntiPlaneModel::iw(i)];
+      uc[i] = rc.y[AntiPlaneModel::iu(i)];
+    }
+    const auto& xf = model.axis().centres();
+    for (int i = 0; i < n; ++i) {
+      y0[AntiPlaneModel::iw(i)] = interpolate(xc, wc, xf[i]);
+      y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i]);
+    }
+  }
+  std::string here;
+  KinsolResult r = steady_solve(model, y0, kopt, model.spec().material.t0, &here);
+  r.stats.newton_iters += coarse_stats.newton_iters;
+  r.stats.residual_evals += coarse_stats.residual_evals;
+  r.stats.jacobian_evals += coarse_stats.jacobian_evals;
+  path = coarse_path.empty() ? fmt::format("{} on {} cells", here, n)
+                             : fmt::format("{}; {} on {} cells", coarse_path, here, n);
+  return r;
+}
+
 }  // namespace
 
 RunOutput run_case(Case& c) {
@@ -64,7 +102,7 @@ RunOutput run_case(Case& c) {
   ResultData& data = out.data;
 
   if (mode == "steady") {
-    const KinsolResult r = steady_solve(model, scene.y0, kopt, mat.t0, &path);
+    const KinsolResult r = steady_sequenced(c, scene, model, kopt, path);
     y = r.y;
     kin_stats = r.stats;
     if (max_log_g(y, n) < arrest_log_g)

@@ -194,3 +194,25 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
 }
 
 }  // namespace ngf
+
+namespace ngf {
+
+double time_factor_and_solve(const DaeSystem& sys, const std::vector<double>& y, int repeats) {
+  const long n = sys.size();
+  detail::Context ctx;
+  detail::Vector x(n, ctx.ctx), b(n, ctx.ctx);
+  detail::LinearAlgebra la(sys, x.v, ctx.ctx);
+  detail::check_flag(SUNLinSolInitialize(la.LS), "SUNLinSolInitialize");
+  double best = INFINITY;
+  for (int r = 0; r < repeats; ++r) {
+    std::fill(b.data(), b.data() + n, 1.0);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (detail::fill_jacobian(sys, 0.0, 0.0, y.data(), nullptr, la.A) != 0) throw SolverError("Jacobian evaluation failed");
+    detail::check_flag(SUNLinSolSetup(la.LS, la.A), "SUNLinSolSetup");
+    detail::check_flag(SUNLinSolSolve(la.LS, la.A, x.v, b.v, 0.0), "SUNLinSolSolve");
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return best;
+}
+
+}  // namespace ngf

@@ -38,6 +38,13 @@ class Case {
   // The built-in default case (the annular Couette scene) with overrides.
   static Case builtin_default(const std::vector<std::string>& overrides = {});
 
+  // A copy with one more override ("key=value").
+  Case with(const std::string& kv) const {
+    Case c = *this;
+    c.apply_override(kv);
+    return c;
+  }
+
   const std::string& name() const { return name_; }
   const std::string& scene() const { return scene_; }
 

@@ -41,3 +41,9 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
                           double time_scale, std::string* path = nullptr);
 
 }  // namespace ngf
+
+namespace ngf {
+// Wall time (s) of one Jacobian evaluation, factorisation and solve of the system's linear
+// algebra at state y: the cost floor that benchmark times are reported against.
+double time_factor_and_solve(const DaeSystem& sys, const std::vector<double>& y, int repeats = 5);
+}  // namespace ngf

@@ -1,0 +1,59 @@
+// The 1D speed benchmark (see include/ngf/sim/bench.hpp).
+#include "ngf/sim/bench.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fmt/core.h>
+#include <fstream>
+#include <iostream>
+
+#include "ngf/io/case.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/solvers/kinsol_driver.hpp"
+#include "ngf/sim/runner.hpp"
+
+namespace ngf {
+
+int run_bench(const std::string& cases_dir, const std::string& csv_path, int repeats, long n_cells) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> cases;
+  for (const auto& e : fs::directory_iterator(cases_dir))
+    if (e.path().extension() == ".toml") cases.push_back(e.path());
+  std::sort(cases.begin(), cases.end());
+  std::string csv = "case,mode,n,min_wall_s,floor_s,ratio_to_floor,newton_iters,ida_steps\n";
+  std::cout << fmt::format("{:<22} {:<20} {:>5} {:>12} {:>12} {:>9} {:>7} {:>7}\n", "case", "mode", "n", "min time ms",
+                           "floor ms", "x floor", "newton", "steps");
+  for (const auto& path : cases) {
+    for (const std::string mode : {"steady", "transient-to-steady"}) {
+      const std::vector<std::string> sets = {"case.mode=" + mode, "grid.n=" + std::to_string(n_cells)};
+      double best = INFINITY, floor = INFINITY;
+      long newton = 0, steps = 0;
+      for (int r = 0; r < repeats; ++r) {
+        Case c = Case::load_file(path.string(), sets);
+        const RunOutput out = run_case(c);
+        best = std::min(best, out.summary["solve_wall_time_s"].get<double>());
+        newton = out.summary["stats"]["kinsol"]["newton_iters"].get<long>();
+        steps = out.summary["stats"]["ida"]["steps"].get<long>();
+        if (r == 0) {
+          Case c2 = Case::load_file(path.string(), sets);
+          const SceneSetup scene = build_scene(c2);
+          const AntiPlaneModel model(scene.spec);
+          floor = time_factor_and_solve(model, out.y, 20);
+        }
+      }
+      const std::string name = path.stem().string();
+      std::cout << fmt::format("{:<22} {:<20} {:>5} {:>12.3f} {:>12.4f} {:>9.1f} {:>7} {:>7}\n", name, mode, n_cells,
+                               1e3 * best, 1e3 * floor, best / floor, newton, steps);
+      csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.4g},{},{}\n", name, mode, n_cells, best, floor, best / floor, newton, steps);
+    }
+  }
+  if (!csv_path.empty()) {
+    fs::create_directories(fs::path(csv_path).parent_path());
+    write_text_atomic(csv_path, csv);
+    std::cout << "written: " << csv_path << "\n";
+  }
+  return 0;
+}
+
+}  // namespace ngf
