@@ -151,7 +151,12 @@ def plot(runs, out, user_title):
     series_runs = [r for r in runs if "series" in r]
     if series_runs:
         times = np.concatenate([r["series"]["t"] for r in series_runs])
-        norm = matplotlib.colors.Normalize(times.min(), times.max() if times.max() > times.min() else times.min() + 1)
+        # output times of a start-up are usually log-spaced: colour by log time when they are positive
+        pos = times[times > 0]
+        if pos.size and pos.max() > 10 * pos.min():
+            norm = matplotlib.colors.LogNorm(pos.min(), pos.max())
+        else:
+            norm = matplotlib.colors.Normalize(times.min(), times.max() if times.max() > times.min() else times.min() + 1)
         cmap = plt.get_cmap("viridis")
 
     for i, r in enumerate(runs):

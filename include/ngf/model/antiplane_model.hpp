@@ -34,7 +34,7 @@ struct AntiPlaneSpec {
   Form form = Form::dynamic;
   std::vector<double> P;           // pressure at cell centres, unfloored (Pa)
   double P_min = 0.0;              // pressure floor; enters I (and so g_loc) only (Pa)
-  std::vector<double> body_force;  // per cell, planar only (N/m^3); empty = none
+  std::vector<double> body_force;  // momentum source per plain volume, added as f dx to each row (planar: N/m^3); empty = none
   std::vector<double> g_source;    // extra source in t0 dg/dt per cell (1/s); tests only
   VelocityBC w_lo, w_hi;
   FluidityBC g_lo, g_hi;
