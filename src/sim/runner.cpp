@@ -92,6 +92,10 @@ RunOutput run_case(Case& c) {
   if (!(kopt.ftol > 0.0 && kopt.ftol < 1.0)) throw InputError("solver.ftol must lie in (0, 1)");
   if (kopt.max_iters < 1) throw InputError("solver.max_iters must be at least 1");
   const double arrest_log_g = std::log(c.number("solver.arrest_ratio") * scene.g_nominal);
+  // (also used on the coarse grids of sequencing: size taken from the state)
+  kopt.collapsed = [arrest_log_g](const std::vector<double>& yy) {
+    return max_log_g(yy, static_cast<int>(yy.size() / 2)) < arrest_log_g;
+  };
 
   RunOutput out;
   std::vector<double> y;

@@ -2,6 +2,7 @@
 // with a line search and explicit tolerances. The residual max-norm of the result is recomputed
 // here, not taken from KINSOL's return code.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,9 @@ struct KinsolOptions {
   // Pseudo-transient term: solves F(y, (y - y_ref)/dt) = 0 when dt > 0 (one backward-Euler step).
   double dt = 0.0;
   const std::vector<double>* y_ref = nullptr;
+  // Optional: true when a state has collapsed to the no-flow solution (g -> 0); pseudo-transient
+  // continuation stops there with a SolverError saying so.
+  std::function<bool(const std::vector<double>&)> collapsed;
 };
 
 struct KinsolResult {
