@@ -72,15 +72,15 @@ std::string read_string_attr(hid_t obj, const char* name) {
   if (attr.id < 0) return {};
   H5Id type(H5Aget_type(attr.id), H5Tclose);
   EXPECT_EQ(H5Tget_class(type.id), H5T_STRING) << name;
-  EXPECT_EQ(H5Tis_variable_str(type.id), 0) << name;
+  EXPECT_GT(H5Tis_variable_str(type.id), 0) << name;  // variable length: h5py reads str
   EXPECT_EQ(H5Tget_cset(type.id), H5T_CSET_UTF8) << name;
-  EXPECT_EQ(H5Tget_strpad(type.id), H5T_STR_NULLTERM) << name;
   H5Id space(H5Aget_space(attr.id), H5Sclose);
   EXPECT_EQ(H5Sget_simple_extent_type(space.id), H5S_SCALAR) << name;
-  const std::size_t size = H5Tget_size(type.id);
-  std::vector<char> buf(size + 1, '\0');
-  EXPECT_GE(H5Aread(attr.id, type.id, buf.data()), 0) << name;
-  return std::string(buf.data());
+  char* ptr = nullptr;
+  EXPECT_GE(H5Aread(attr.id, type.id, &ptr), 0) << name;
+  std::string out = ptr ? ptr : "";
+  H5free_memory(ptr);
+  return out;
 }
 
 template <class T>
@@ -188,19 +188,19 @@ TEST_F(Hdf5WriterTest, WritesSchemaAndReadsBack) {
   EXPECT_EQ(sw.values, d.series_fields[0].values);  // row-major: row k is the snapshot at times[k]
   EXPECT_EQ(sw.unit, "m/s");
 
-  // case text: scalar fixed-length string of length + 1 bytes
+  // case text: scalar variable-length string
   {
     H5Id ds(H5Dopen2(file.id, "/case", H5P_DEFAULT), H5Dclose);
     ASSERT_GE(ds.id, 0);
     H5Id type(H5Dget_type(ds.id), H5Tclose);
     EXPECT_EQ(H5Tget_class(type.id), H5T_STRING);
-    EXPECT_EQ(H5Tis_variable_str(type.id), 0);
-    EXPECT_EQ(H5Tget_size(type.id), d.case_text.size() + 1);
+    EXPECT_GT(H5Tis_variable_str(type.id), 0);
     H5Id space(H5Dget_space(ds.id), H5Sclose);
     EXPECT_EQ(H5Sget_simple_extent_type(space.id), H5S_SCALAR);
-    std::vector<char> buf(H5Tget_size(type.id) + 1, '\0');
-    ASSERT_GE(H5Dread(ds.id, type.id, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), 0);
-    EXPECT_EQ(std::string(buf.data()), d.case_text);
+    char* ptr = nullptr;
+    ASSERT_GE(H5Dread(ds.id, type.id, H5S_ALL, H5S_ALL, H5P_DEFAULT, &ptr), 0);
+    EXPECT_EQ(std::string(ptr ? ptr : ""), d.case_text);
+    H5free_memory(ptr);
   }
 
   // stats

@@ -136,7 +136,7 @@ class Writer {
   Datatype string_type(std::size_t size, const std::string& what) const {
     Datatype t(H5Tcopy(H5T_C_S1));
     if (!t.valid()) fail(path_, "cannot create the string type of " + what);
-    if (H5Tset_size(t.get(), std::max<std::size_t>(size, 1)) < 0 ||
+    if (H5Tset_size(t.get(), size == H5T_VARIABLE ? size : std::max<std::size_t>(size, 1)) < 0 ||
         H5Tset_strpad(t.get(), H5T_STR_NULLTERM) < 0 || H5Tset_cset(t.get(), H5T_CSET_UTF8) < 0)
       fail(path_, "cannot set up the string type of " + what);
     return t;
@@ -146,9 +146,10 @@ class Writer {
   void string_attr(hid_t obj, const std::string& obj_name, const std::string& name,
                    const std::string& value) const {
     const std::string what = "attribute '" + name + "' of " + obj_name;
-    Datatype type = string_type(value.size(), what);
-    // value.c_str() has at least max(size, 1) bytes: the characters and the terminating null.
-    write_attr(obj, what, name, type.get(), type.get(), value.c_str());
+    // Variable-length UTF-8: h5py reads it as str, not bytes.
+    Datatype type = string_type(H5T_VARIABLE, what);
+    const char* ptr = value.c_str();
+    write_attr(obj, what, name, type.get(), type.get(), &ptr);
     type.close(path_, "the string type of " + what);
   }
 
@@ -185,16 +186,17 @@ class Writer {
     space.close(path_, "the dataspace of " + what);
   }
 
-  // A scalar dataset holding `text` as one fixed-length string of text.size() + 1 bytes.
+  // A scalar dataset holding `text` as one variable-length string.
   void string_dataset(hid_t loc, const std::string& name, const std::string& text) const {
     const std::string what = "dataset /" + name;
-    Datatype type = string_type(text.size() + 1, what);
+    Datatype type = string_type(H5T_VARIABLE, what);
+    const char* ptr = text.c_str();
     Space space(H5Screate(H5S_SCALAR));
     if (!space.valid()) fail(path_, "cannot create the dataspace of " + what);
     Dataset ds(H5Dcreate2(loc, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT,
                           H5P_DEFAULT));
     if (!ds.valid()) fail(path_, "cannot create " + what);
-    if (H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, text.c_str()) < 0)
+    if (H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &ptr) < 0)
       fail(path_, "cannot write " + what);
     ds.close(path_, what);
     space.close(path_, "the dataspace of " + what);
