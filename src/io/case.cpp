@@ -91,8 +91,9 @@ std::vector<KeyInfo> make_schema() {
       {"initial.g", KeyType::number_or_auto, std::string("auto"), "1/s",
        "uniform initial fluidity; auto: 1e-3 times the nominal fluidity of the drive", {}, {}, {}},
 
-      {"solver.rtol", KeyType::number, 1e-6, "", "IDA relative tolerance", {}, {}, {}},
-      {"solver.atol", KeyType::number, 1e-8, "", "IDA absolute tolerance, relative to the unknown scales (w_wall for w; 1 for ln g)", {}, {}, {}},
+      {"solver.rtol", KeyType::number, 1e-6, "",
+       "IDA error tolerance: relative on g (absolute on ln g) and on w relative to the wall speed", {}, {}, {}},
+      {"solver.atol", KeyType::number, 1e-8, "", "added to solver.rtol in the same scaling", {}, {}, {}},
       {"solver.ftol", KeyType::number, 1e-10, "",
        "steady residual max-norm target (momentum in units of w_wall, fluidity as a relative rate)", {}, {}, {}},
       {"solver.max_iters", KeyType::integer, 100L, "", "Newton iterations per KINSOL solve", {}, {}, {}},
@@ -103,6 +104,9 @@ std::vector<KeyInfo> make_schema() {
       {"solver.ss_tol", KeyType::number, 1e-6, "",
        "steady-state detector: max over cells of |t0 dg/dt| / g below this ends a transient-to-steady run", {}, {}, {}},
       {"solver.polish", KeyType::boolean, true, "", "polish the detected steady state with KINSOL", {}, {}, {}},
+      {"solver.reduced_start", KeyType::string, std::string("dynamic"), "",
+       "first guess of a reduced-form solve: dynamic = the dynamic steady state (the forms differ at second "
+       "order), estimate = the local-rheology estimate", {}, {"dynamic", "estimate"}, {}},
       {"solver.sequencing", KeyType::boolean, true, "",
        "steady solves on more than 100 cells start from the solution on a 4 times coarser grid (recursively)", {}, {}, {}},
       {"solver.mu_eps", KeyType::number, 1e-9, "", "stress-ratio regularisation: mu = sqrt((gdot/g)^2 + mu_eps^2)", {}, {}, {}},

@@ -14,11 +14,11 @@
 // reduced form:
 //   F_g = -A^2 d^2 lap(g)/g + (mu_s - mu)                           mu <= mu_s
 //   F_g = -A^2 d^2 lap(g)/g + alpha (mu - mu_s)(1 - I_loc(mu)/I)    mu >  mu_s
-// where mu = gdot/g and I = gdot sqrt(rho d^2 / max(P, P_min)). The cell-centre gradient of w is
-// the linear interpolation of the two face gradients at their own positions, second order on
-// stretched grids and at walls. |grad w| is regularised through mu = sqrt(q^2 + mu_eps^2),
-// q = m grad w / g, a floor on the stress ratio rather than on gdot: a floor on gdot would
-// create an artificial stress ratio gdot_eps/g where g is tiny.
+// where mu = tau/P = gdot/g and I = gdot sqrt(rho d^2 / max(P, P_min)), gdot = mu g. The
+// cell-centre shear stress is the mean of the two face momentum fluxes (see evaluate()). The
+// stress ratio is regularised as mu = sqrt(q^2 + mu_eps^2), q the signed tau/P: a floor on the
+// stress ratio rather than on gdot, since a floor on gdot would create an artificial stress
+// ratio gdot_eps/g where g is tiny.
 #include "ngf/model/antiplane_model.hpp"
 
 #include <cmath>
@@ -35,9 +35,8 @@ constexpr double nan_value = std::numeric_limits<double>::quiet_NaN();
 
 struct AntiPlaneModel::Eval {
   double g = 0;
-  // cell-centre gradient of w: G = sum_k dGdw[k] w_{i-1+k} + G0, plus dependence on u_i
-  double G = 0, dGdw[3] = {0, 0, 0}, dGdu = 0;
-  double mu = 0, dmudw[3] = {0, 0, 0}, dmudu = 0;
+  // mu and its derivatives wrt w_{i-1}, w_i, w_{i+1} and u_{i-1}, u_i, u_{i+1}
+  double mu = 0, dmudw[3] = {0, 0, 0}, dmudu[3] = {0, 0, 0};
   double I = 0;
 };
 
@@ -106,61 +105,68 @@ void AntiPlaneModel::residual_scales(double* s) const {
   }
 }
 
-// Face gradients of w and the cell-centre interpolation, with derivatives.
+// The stress ratio at the cell centres from the momentum fluxes, with derivatives.
+// Face flux Phi_f = a_f (P/g)_f dw/dx (a = 1, or r^3 in torque balance); the shear stress at a
+// cell centre is the mean of its two face fluxes over a(x_i) (1 or r_i^2), and mu = tau/P.
+// Taking mu from the fluxes rather than from a velocity gradient over g makes it exact where the
+// discrete momentum balance makes the flux exact (uniform, linear in x, or 1/r^2 profiles in
+// 1D), even where g varies on the scale of a cell (a free surface, the edge of a still zone).
 void AntiPlaneModel::evaluate(const double* y, std::vector<Eval>& e) const {
   e.resize(n_);
   const auto& xf = axis_.faces();
-  for (int i = 0; i < n_; ++i) e[i].g = std::exp(y[iu(i)]);
-  // Face f: G_f = a w_{f-1} + b w_f + c + t g_c (t: traction part, cell c), at position p_f.
-  struct FaceGrad {
-    double a = 0, b = 0, c = 0, t = 0, p = 0;
+  const bool axi = spec_.geometry == Geometry::axisymmetric;
+  for (int i = 0; i < n_; ++i) e[i] = Eval{std::exp(y[iu(i)])};
+  // Face f: Phi_f and its derivatives wrt w and u of the cells left (f-1) and right (f).
+  struct FaceFlux {
+    double phi = 0, dwl = 0, dwr = 0, dul = 0, dur = 0;
   };
-  std::vector<FaceGrad> fg(n_ + 1);
-  auto wall_metric = [&](double x) { return spec_.geometry == Geometry::axisymmetric ? x : 1.0; };
+  std::vector<FaceFlux> ff(n_ + 1);
   for (int f = 1; f < n_; ++f) {
-    const double h = x_[f] - x_[f - 1];
-    fg[f] = {-1.0 / h, 1.0 / h, 0.0, 0.0, 0.5 * (x_[f] + x_[f - 1])};
+    const int l = f - 1, r = f;
+    const double tl = (xf[f] - x_[l]) * e[l].g / spec_.P[l];
+    const double tr = (x_[r] - xf[f]) * e[r].g / spec_.P[r];
+    const double c = am_[f] / (tl + tr);
+    const double dw = y[iw(r)] - y[iw(l)];
+    ff[f] = {c * dw, -c, c, -c * tl / (tl + tr) * dw, -c * tr / (tl + tr) * dw};
   }
-  {
-    const auto& bc = spec_.w_lo;
-    FaceGrad& F = fg[0];
-    const double d = x_[0] - xf[0];
-    if (bc.kind == VelocityBC::velocity) F = {0.0, 1.0 / d, -bc.value / d, 0.0, 0.5 * (xf[0] + x_[0])};
-    else if (bc.kind == VelocityBC::traction)  // tau_xy = -t on the low wall
-      F = {0.0, 0.0, 0.0, -bc.value / (spec_.P[0] * wall_metric(xf[0])), xf[0]};
-    else F = {0.0, 0.0, 0.0, 0.0, xf[0]};
-  }
-  {
-    const auto& bc = spec_.w_hi;
-    FaceGrad& F = fg[n_];
-    const double d = xf[n_] - x_[n_ - 1];
-    if (bc.kind == VelocityBC::velocity) F = {-1.0 / d, 0.0, bc.value / d, 0.0, 0.5 * (xf[n_] + x_[n_ - 1])};
-    else if (bc.kind == VelocityBC::traction)  // tau_xy = +t on the high wall
-      F = {0.0, 0.0, 0.0, bc.value / (spec_.P[n_ - 1] * wall_metric(xf[n_])), xf[n_]};
-    else F = {0.0, 0.0, 0.0, 0.0, xf[n_]};
+  const VelocityBC* bcs[2] = {&spec_.w_lo, &spec_.w_hi};
+  for (int side = 0; side < 2; ++side) {
+    const int f = side == 0 ? 0 : n_, cell = side == 0 ? 0 : n_ - 1;
+    const VelocityBC& bc = *bcs[side];
+    FaceFlux& F = ff[f];
+    if (bc.kind == VelocityBC::velocity) {
+      const double c = am_[f] * spec_.P[cell] / (e[cell].g * std::abs(x_[cell] - xf[f]));
+      // dw/dx at the wall from the one-sided difference; dc/du_cell = -c
+      const double dw = side == 0 ? y[iw(cell)] - bc.value : bc.value - y[iw(cell)];
+      F.phi = c * dw;
+      if (side == 0) {
+        F.dwr = c;
+        F.dur = -F.phi;
+      } else {
+        F.dwl = -c;
+        F.dul = -F.phi;
+      }
+    } else if (bc.kind == VelocityBC::traction) {
+      F.phi = at_[f] * (side == 0 ? -bc.value : bc.value);  // tau_xy = -t (low wall), +t (high wall)
+    }  // free: Phi = 0
   }
   for (int i = 0; i < n_; ++i) {
     Eval& E = e[i];
-    const FaceGrad& L = fg[i];
-    const FaceGrad& R = fg[i + 1];
-    const double th = (x_[i] - L.p) / (R.p - L.p);
+    const FaceFlux& L = ff[i];
+    const FaceFlux& R = ff[i + 1];
+    const double th = (x_[i] - xf[i]) / (xf[i + 1] - xf[i]);
     const double wl = 1.0 - th, wr = th;
-    // neighbours: k = 0 -> w_{i-1}, 1 -> w_i, 2 -> w_{i+1}
-    E.dGdw[0] = wl * L.a;
-    E.dGdw[1] = wl * L.b + wr * R.a;
-    E.dGdw[2] = wr * R.b;
-    E.dGdu = (wl * L.t + wr * R.t) * E.g;  // traction part is proportional to g_i
-    double G = wl * L.c + wr * R.c + E.dGdu;
-    if (i > 0) G += E.dGdw[0] * y[iw(i - 1)];
-    G += E.dGdw[1] * y[iw(i)];
-    if (i + 1 < n_) G += E.dGdw[2] * y[iw(i + 1)];
-    E.G = G;
-    const double m = metric_[i];
-    const double q = m * G / E.g;
+    const double scale = 1.0 / ((axi ? x_[i] * x_[i] : 1.0) * spec_.P[i]);
+    const double q = scale * (wl * L.phi + wr * R.phi);  // signed tau/P
     E.mu = std::sqrt(q * q + spec_.mu_eps * spec_.mu_eps);
-    const double dq = q / E.mu;  // dmu/dq
-    for (int k = 0; k < 3; ++k) E.dmudw[k] = dq * m / E.g * E.dGdw[k];
-    E.dmudu = dq * (-q + m / E.g * E.dGdu);
+    const double dq = q / E.mu * scale;  // dmu / dPhi_i
+    // neighbours: k = 0 -> cell i-1, 1 -> cell i, 2 -> cell i+1
+    E.dmudw[0] = dq * wl * L.dwl;
+    E.dmudw[1] = dq * (wl * L.dwr + wr * R.dwl);
+    E.dmudw[2] = dq * wr * R.dwr;
+    E.dmudu[0] = dq * wl * L.dul;
+    E.dmudu[1] = dq * (wl * L.dur + wr * R.dul);
+    E.dmudu[2] = dq * wr * R.dur;
     E.I = s_[i] * E.mu * E.g;
   }
 }
@@ -209,9 +215,11 @@ int AntiPlaneModel::residual(double /*t*/, const double* y, const double* yp, do
       L += ag_[n_] * (spec_.g_hi.value / e[i].g - 1.0) / (xf[n_] - x_[i]);
     L /= Vg_[i];
     const double mu = e[i].mu, I = e[i].I;
-    double Fg = -A2d2 * L;
+    // t0 u': the time derivative of the dynamic form; in the (steady) reduced form only a
+    // pseudo-time for continuation, never integrated by IDA.
+    double Fg = -A2d2 * L + mat.t0 * (yp ? yp[iu(i)] : 0.0);
     if (spec_.form == Form::dynamic) {
-      Fg += mat.t0 * (yp ? yp[iu(i)] : 0.0) + mat.mu_s - mu + mat.b * std::pow(I, mat.alpha);
+      Fg += mat.mu_s - mu + mat.b * std::pow(I, mat.alpha);
     } else if (mu <= mat.mu_s) {
       Fg += mat.mu_s - mu;
     } else {
@@ -337,21 +345,18 @@ int AntiPlaneModel::jacobian(double /*t*/, double cj, const double* y, const dou
       dFdmu = mat.alpha * (1.0 - r) - r;
       dFdI = mat.alpha * (mu - mat.mu_s) * r / I;
     }
-    const double sg = s_[i] * E.g;  // dI = s g (dmu + mu du)
+    const double sg = s_[i] * E.g;  // dI = s g (dmu + mu du_i)
+    const double dFdmu_tot = dFdmu + dFdI * sg;
     for (int k = 0; k < 3; ++k) {
       const int j = i - 1 + k;
       if (j < 0 || j >= n_) continue;
-      const double dmu = E.dmudw[k];
-      J.add(row, iw(j), dFdmu * dmu + dFdI * sg * dmu);
-    }
-    double diag = dFdmu * E.dmudu + dFdI * sg * (E.dmudu + mu);
-    if (!spec_.g_source.empty()) diag += spec_.g_source[i] / E.g;
-    if (spec_.form == Form::dynamic) diag += cj * mat.t0;
-    for (int k = 0; k < 3; ++k) {
-      const int j = i - 1 + k;
-      if (j < 0 || j >= n_) continue;
-      double v = -A2d2 * dLdu[k];
-      if (k == 1) v += diag;
+      J.add(row, iw(j), dFdmu_tot * E.dmudw[k]);
+      double v = -A2d2 * dLdu[k] + dFdmu_tot * E.dmudu[k];
+      if (k == 1) {
+        v += dFdI * sg * mu;
+        if (!spec_.g_source.empty()) v += spec_.g_source[i] / E.g;
+        v += cj * mat.t0;
+      }
       J.add(row, iu(j), v);
     }
   }

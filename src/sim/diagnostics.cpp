@@ -7,11 +7,11 @@
 
 namespace ngf {
 
-double interpolate(const std::vector<double>& x, const std::vector<double>& f, double xq) {
-  if (xq <= x.front()) return f.front();
-  if (xq >= x.back()) return f.back();
+double interpolate(const std::vector<double>& x, const std::vector<double>& f, double xq, bool extrapolate) {
+  if (!extrapolate && xq <= x.front()) return f.front();
+  if (!extrapolate && xq >= x.back()) return f.back();
   const auto it = std::upper_bound(x.begin(), x.end(), xq);
-  const std::size_t j = static_cast<std::size_t>(it - x.begin());
+  const std::size_t j = std::clamp<std::size_t>(static_cast<std::size_t>(it - x.begin()), 1, x.size() - 1);
   const double t = (xq - x[j - 1]) / (x[j] - x[j - 1]);
   return (1.0 - t) * f[j - 1] + t * f[j];
 }

@@ -62,12 +62,20 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
     }
     const auto& xf = model.axis().centres();
     for (int i = 0; i < n; ++i) {
-      y0[AntiPlaneModel::iw(i)] = interpolate(xc, wc, xf[i]);
-      y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i]);
+      y0[AntiPlaneModel::iw(i)] = interpolate(xc, wc, xf[i], true);
+      y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i], true);
     }
   }
   std::string here;
-  KinsolResult r = steady_solve(model, y0, kopt, model.spec().material.t0, &here);
+  KinsolResult r;
+  try {
+    r = steady_solve(model, y0, kopt, model.spec().material.t0, &here);
+  } catch (const SolverError&) {
+    if (coarse_path.empty()) throw;
+    // the interpolated coarse solution was a worse start than the estimate: start again from it
+    r = steady_solve(model, scene.y0, kopt, model.spec().material.t0, &here);
+    here = "sequenced start failed; " + here;
+  }
   r.stats.newton_iters += coarse_stats.newton_iters;
   r.stats.residual_evals += coarse_stats.residual_evals;
   r.stats.jacobian_evals += coarse_stats.jacobian_evals;
@@ -106,7 +114,23 @@ RunOutput run_case(Case& c) {
   ResultData& data = out.data;
 
   if (mode == "steady") {
-    const KinsolResult r = steady_sequenced(c, scene, model, kopt, path);
+    KinsolResult r;
+    if (scene.spec.form == Form::reduced && c.str("solver.reduced_start") == "dynamic") {
+      // The reduced form's kink at mu = mu_s makes Newton harder than on the dynamic form; the
+      // dynamic steady state differs from the reduced one at second order: start from it.
+      Case cd = c.with("case.form=dynamic");
+      const SceneSetup sd = build_scene(cd);
+      const AntiPlaneModel md(sd.spec);
+      std::string dyn_path, red_path;
+      const KinsolResult rd = steady_sequenced(cd, sd, md, kopt, dyn_path);
+      r = steady_solve(model, rd.y, kopt, mat.t0, &red_path);
+      r.stats.newton_iters += rd.stats.newton_iters;
+      r.stats.residual_evals += rd.stats.residual_evals;
+      r.stats.jacobian_evals += rd.stats.jacobian_evals;
+      path = fmt::format("dynamic form: {}; reduced form from it: {}", dyn_path, red_path);
+    } else {
+      r = steady_sequenced(c, scene, model, kopt, path);
+    }
     y = r.y;
     kin_stats = r.stats;
     if (max_log_g(y, n) < arrest_log_g)
@@ -225,10 +249,15 @@ RunOutput run_case(Case& c) {
   // Verification: our own residual, finite values, flowing.
   if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final, "report this case");
   const double res_norm = steady_residual_norm(model, y);
+  // An unpolished steady state detected by IDA has fluidity residuals |t0 u'| up to ss_tol and
+  // momentum residuals at the level of IDA's nonlinear tolerance.
+  double res_tol = kopt.ftol;
+  if (mode == "transient-to-steady" && !c.flag("solver.polish"))
+    res_tol = std::max(res_tol, 2.0 * c.number("solver.ss_tol") + c.number("solver.rtol") + c.number("solver.atol"));
   if (out.state == "steady") {
-    out.converged = res_norm <= kopt.ftol;
+    out.converged = res_norm <= res_tol;
     if (!out.converged)
-      throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > solver.ftol = {:.3g}", res_norm, kopt.ftol));
+      throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
   } else {
     out.converged = out.state == "transient";  // a transient run that reached its end time
   }
@@ -252,6 +281,7 @@ RunOutput run_case(Case& c) {
   s["converged"] = out.converged;
   s["flowing"] = out.state != "arrested";
   s["residual_max_norm"] = res_norm;
+  s["residual_tolerance"] = res_tol;
   s["solve_path"] = path;
   s["solve_wall_time_s"] = solve_seconds;
   s["w_name"] = scene.w_name;

@@ -73,15 +73,18 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   std::copy(y0.begin(), y0.end(), y.data());
   std::fill(yp.data(), yp.data() + n, 0.0);
   sys.differential_ids(id.data());
+  // Error weights 1/((rtol + atol) scale_k) with IDA's own relative tolerance set to 0: on ln g
+  // this is a relative tolerance on g whatever the units of g (IDA's rtol |ln g| would depend
+  // on them), and w is held to rtol in units of the wall speed.
   sys.unknown_scales(atol.data());
-  for (long k = 0; k < n; ++k) atol.data()[k] *= opt.atol;
+  for (long k = 0; k < n; ++k) atol.data()[k] *= opt.rtol + opt.atol;
 
   IdaMem ida(ctx.ctx);
   void* mem = ida.mem;
   detail::check_flag(IDAInit(mem, ida_residual, 0.0, y.v, yp.v), "IDAInit");
   std::string ida_message;
   detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
-  detail::check_flag(IDASVtolerances(mem, opt.rtol, atol.v), "IDASVtolerances");
+  detail::check_flag(IDASVtolerances(mem, 0.0, atol.v), "IDASVtolerances");
   detail::check_flag(IDASetUserData(mem, const_cast<DaeSystem*>(&sys)), "IDASetUserData");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
   detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");

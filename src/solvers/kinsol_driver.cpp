@@ -143,13 +143,8 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     if (path) *path = "newton";
     return direct;
   }
-  // Pseudo-transient continuation: needs a time derivative to relax along.
-  if (!sys.is_transient())
-    throw SolverError(fmt::format("KINSOL did not converge (flag {}, residual {:.3g} > {:.3g})", direct.flag,
-                                  direct.residual_norm, opt.ftol),
-                      direct.flag, 0.0,
-                      "the reduced form is harder for Newton than the dynamic one: try a finer grid, "
-                      "or solve the dynamic form first");
+  // Pseudo-transient continuation along the system's time derivative (for a steady-only form,
+  // a pseudo-time the system provides for this purpose).
   SolverStats total = direct.stats;
   std::vector<double> y = y0;
   double dt = 1e-3 * time_scale;

@@ -38,7 +38,9 @@ struct Diagnostics {
 };
 Diagnostics diagnose(const SceneSetup& scene, const AntiPlaneModel& model, const std::vector<double>& y);
 
-// Linear interpolation of a cell-centred field at x (clamped to the first and last centres).
-double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x);
+// Linear interpolation of a cell-centred field at x; beyond the first and last centres the
+// value is held, or extrapolated linearly when `extrapolate` is set.
+double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x,
+                   bool extrapolate = false);
 
 }  // namespace ngf

@@ -10,8 +10,10 @@
 namespace ngf {
 
 struct IdaOptions {
+  // Error tolerance per unknown: (rtol + atol) times the system's unknown scale (for ln g an
+  // absolute tolerance, i.e. relative on g; for w relative to the wall speed).
   double rtol = 1e-6;
-  double atol = 1e-8;          // times the system's unknown scales
+  double atol = 1e-8;
   double t_end = 1.0;          // (s)
   std::vector<double> output_times;  // increasing, within (0, t_end]
   long max_steps = 200000;     // total internal steps of this run
