@@ -442,3 +442,36 @@ TEST_F(Cli, ShippedCasesRun) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------- no-flow states (g -> 0)
+
+// A chute thinner than H_stop (4 mm < 4.9 mm for the default material and 11 degrees) has no
+// flowing steady state: g = 0 is the only one. A steady solve must say so (solver error, no
+// result), not report a flow.
+TEST_F(Cli, SteadySolveBelowOnsetSaysNoFlow) {
+  const fs::path out = root / "out_thin";
+  const Result r = run_case_text("thin", "[case]\nscene = \"chute\"\n[geometry]\nH = 0.004\n[grid]\nn = 100\n");
+  EXPECT_EQ(r.code, 3) << context(r);
+  EXPECT_TRUE(contains(r.err, "no flowing steady state")) << context(r);
+  EXPECT_TRUE(contains(r.err, "g = 0")) << context(r);
+  expect_no_results(out, r);
+}
+
+// The same chute in time: the run ends as `arrested`, flowing = false, and is not called steady.
+TEST_F(Cli, TransientBelowOnsetReportsArrest) {
+  const fs::path out = root / "out_thin_t";
+  const Result r = run_case_text("thin_t", "[case]\nscene = \"chute\"\nmode = \"transient-to-steady\"\n"
+                                           "[geometry]\nH = 0.004\n[grid]\nn = 100\n");
+  ASSERT_EQ(r.code, 0) << context(r);
+  const nlohmann::json s = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_EQ(s["state"], "arrested") << s.dump(2);
+  EXPECT_EQ(s["flowing"], false) << s.dump(2);
+  EXPECT_EQ(s["converged"], false) << s.dump(2);
+  EXPECT_TRUE(contains(r.out, "no flow")) << context(r);
+  // and just above onset (5.2 mm) the steady solve finds the weak flow
+  const Result r2 = run_case_text("thick", "[case]\nscene = \"chute\"\n[geometry]\nH = 0.0052\n[grid]\nn = 100\n");
+  ASSERT_EQ(r2.code, 0) << context(r2);
+  const nlohmann::json s2 = nlohmann::json::parse(read_text(root / "out_thick" / "summary.json"));
+  EXPECT_EQ(s2["state"], "steady");
+  EXPECT_GT(s2["max_g_per_s"].get<double>(), 1e-6);
+}
