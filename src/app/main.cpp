@@ -59,7 +59,10 @@ int describe(const std::string& path, const std::vector<std::string>& sets, bool
   std::cout << fmt::format("# unknowns: {} (w and ln g per cell), banded Jacobian (bandwidth 3)\n", 2 * axis.n());
   std::cout << fmt::format("# nominal scales: w {:.6g} {}, g {:.6g} 1/s\n", s.w_wall_nominal, s.w_unit, s.g_nominal);
   const ngf::Material& m = s.spec.material;
-  if (s.scene == "chute") {
+  if (s.scene == "chute" && c.number("pressure.P_top") > 0.0) {
+    std::cout << "# H_stop: the formula (pi/2) A d / sqrt(tan(theta) - mu_s) holds for P_top = 0 only "
+                 "(with a top load mu = tau/P is below tan(theta) near the surface)\n";
+  } else if (s.scene == "chute") {
     const double th = c.number("geometry.theta_deg") * std::numbers::pi / 180.0;
     if (std::tan(th) > m.mu_s)
       std::cout << fmt::format("# H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m (with g = 0 at the base)\n",
@@ -122,8 +125,12 @@ int main(int argc, char** argv) {
     std::cerr << "ngf: input error: " << e.what() << "\n";
     record_failure(dir, name, "input", e.what());
     return ngf::exit_input_error;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "ngf: input error: cannot write the output directory: " << e.what() << "\n";
+    return ngf::exit_input_error;
   } catch (const ngf::SolverError& e) {
     std::cerr << "ngf: solver error: " << e.what();
+    if (e.time() > 0.0) std::cerr << fmt::format(" (at t = {:.6g} s)", e.time());
     if (e.flag() != 0) std::cerr << " [SUNDIALS flag " << e.flag() << "]";
     std::cerr << "\n";
     if (!e.advice().empty()) std::cerr << "ngf: advice: " << e.advice() << "\n";

@@ -82,7 +82,7 @@ std::vector<KeyInfo> make_schema() {
       {"grid.n", KeyType::integer, 400L, "", "number of cells (at least 3)", {}, {}, {}},
       {"grid.cluster", KeyType::string, std::string("none"), "", "where stretching puts small cells: none | low | high | both", {},
        {"none", "low", "high", "both"}, {}},
-      {"grid.beta", KeyType::number, 0.0, "", "tanh stretching strength (0 = uniform, up to 20)", {}, {}, {}},
+      {"grid.beta", KeyType::number, 0.0, "", "tanh stretching strength (0 = uniform, up to 20; the largest cell may be at most 1e6 times the smallest)", {}, {}, {}},
 
       {"initial.kind", KeyType::string, std::string("auto"), "",
        "initial state (the start of a transient, the first guess of a steady solve): estimate = local-rheology "
@@ -286,6 +286,8 @@ void Case::finish() {
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
       throw InputError(fmt::format("case.name = \"{}\": use letters, digits, '_', '-', '.' only", name_));
   if (name_.empty()) name_ = scene_;
+  if (name_.front() == '.' || name_.find_first_not_of('.') == std::string::npos)
+    throw InputError(fmt::format("case.name = \"{}\": must not start with '.'", name_));
   values_["case.name"] = name_;
   // drive.kind must suit the scene
   if (values_.count("drive.kind")) {

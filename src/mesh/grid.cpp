@@ -37,6 +37,10 @@ Axis::Axis(const AxisSpec& spec) {
   for (int i = 0; i < spec.n; ++i) centres_[i] = 0.5 * (faces_[i] + faces_[i + 1]);
   for (int i = 0; i < spec.n; ++i)
     if (!(width(i) > 0.0)) throw InputError("grid: stretching too strong, a cell has zero width");
+  // Beyond this the fluidity rows mix terms of very different size and Newton meets round-off.
+  if (max_width() > 1e6 * min_width())
+    throw InputError("grid: stretching too strong: the largest cell is " + std::to_string(max_width() / min_width()) +
+                     " times the smallest (at most 1e6); lower grid.beta");
 }
 
 double Axis::min_width() const {

@@ -98,10 +98,22 @@ void AntiPlaneModel::unknown_scales(double* s) const {
   }
 }
 
+// The fluidity row holds A^2 d^2 lap(g)/g, whose terms A^2 d^2 a_f/(h_f V) (g_nb/g - 1) grow as
+// 1/h^2 and cancel: a change of ln g by one ulp moves the row by about that coefficient times the
+// ulp. The row is therefore measured against 1 + A^2 d^2 sum_f a_f/(h_f V) (its diagonal
+// coefficient), so the residual tolerance means the same on fine and strongly stretched grids.
 void AntiPlaneModel::residual_scales(double* s) const {
+  const auto& xf = axis_.faces();
+  const Material& mat = spec_.material;
+  const double A2d2 = mat.A * mat.A * mat.d * mat.d;
   for (int i = 0; i < n_; ++i) {
     s[iw(i)] = spec_.w_scale;
-    s[iu(i)] = 1.0;
+    double c = 0.0;
+    if (i > 0) c += ag_[i] / (x_[i] - x_[i - 1]);
+    if (i + 1 < n_) c += ag_[i + 1] / (x_[i + 1] - x_[i]);
+    if (i == 0 && spec_.g_lo.kind == FluidityBC::dirichlet) c += ag_[0] / (x_[0] - xf[0]);
+    if (i == n_ - 1 && spec_.g_hi.kind == FluidityBC::dirichlet) c += ag_[n_] / (xf[n_] - x_[i]);
+    s[iu(i)] = 1.0 + A2d2 * c / Vg_[i];
   }
 }
 

@@ -6,6 +6,7 @@
 //   chute:        y in [0, H] normal to a rough base tilted by theta; base at rest with g = 0
 //                 (default), free surface traction-free with zero fluidity flux;
 //                 body force phi drho G sin(theta), P = P_top + phi drho G cos(theta) (H - y).
+#include <algorithm>
 #include <cmath>
 #include <fmt/core.h>
 #include <numbers>
@@ -64,6 +65,37 @@ FluidityBC fluidity_bc(Case& c, const char* kind_key, const char* value_key) {
     require(c.number(value_key) == 0.0, fmt::format("{} is set but {} is not \"value\"", value_key, kind_key));
   }
   return bc;
+}
+
+// First guess of the fluidity for a steady solve: the local solution where it flows, and in
+// still zones (mu <= mu_s) the non-local creep that decays from the nearest flowing cell as
+// exp(-int dx / xi(mu)), started at a tenth of the nominal fluidity. Without any flowing cell
+// (a sub-yield drive) the guess is uniform, a thousandth of the nominal fluidity.
+std::vector<double> creep_estimate(const AntiPlaneSpec& s, const LocalSolution& loc, double g_nominal) {
+  const Axis axis(s.axis);
+  const int n = axis.n();
+  const auto& x = axis.centres();
+  std::vector<double> decay(n, INFINITY);  // int dx / xi from the nearest flowing cell
+  for (int dir : {+1, -1}) {
+    double acc = INFINITY;
+    for (int k = 0; k < n; ++k) {
+      const int i = dir > 0 ? k : n - 1 - k;
+      if (loc.mu[i] > s.material.mu_s) {
+        acc = 0.0;
+      } else if (std::isfinite(acc)) {
+        const int j = i - dir;  // previous cell along the sweep
+        acc += std::abs(x[i] - x[j]) / rheology::xi(s.material, std::min(loc.mu[i], s.material.mu_s * (1.0 - 1e-9)));
+      }
+      decay[i] = std::min(decay[i], acc);
+    }
+  }
+  std::vector<double> g(n);
+  const double floor = 1e-30 * g_nominal;
+  for (int i = 0; i < n; ++i) {
+    const double creep = std::isfinite(decay[i]) ? 0.1 * g_nominal * std::exp(-decay[i]) : 1e-3 * g_nominal;
+    g[i] = std::max({loc.g[i], creep, floor});
+  }
+  return g;
 }
 
 }  // namespace
@@ -210,11 +242,8 @@ SceneSetup build_scene(Case& c) {
   const double g_init = c.number("initial.g");
   require(std::isfinite(g_init) && g_init > 0.0, fmt::format("initial.g = {}: must be positive (1/s)", g_init));
   out.y0.resize(2 * n);
-  for (int i = 0; i < n; ++i) {
-    double g = kind == "uniform" ? g_init : std::max(loc.g[i], 1e-3 * out.g_nominal);
-    out.y0[AntiPlaneModel::iw(i)] = kind == "uniform" ? 0.0 : loc.w[i];
-    out.y0[AntiPlaneModel::iu(i)] = std::log(g);
-  }
+  const std::vector<double> g_est = kind == "uniform" ? std::vector<double>(n, g_init) : creep_estimate(s, loc, out.g_nominal);
+  for (int i = 0; i < n; ++i) out.y0[AntiPlaneModel::iu(i)] = std::log(g_est[i]);
   // velocities consistent with the initial fluidity, so that mu = tau/P from the start
   AntiPlaneModel(s).solve_momentum(out.y0.data());
 

@@ -22,7 +22,8 @@ Diagnostics diagnose(const SceneSetup& scene, const AntiPlaneModel& model, const
   const int n = model.n();
   const bool axi = model.spec().geometry == Geometry::axisymmetric;
   d.wall_shear_stress = model.wall_shear_stress(y.data(), scene.drive_side);
-  d.wall_stress_ratio = std::abs(d.wall_shear_stress) / scene.P_drive_wall;
+  // the floored pressure: a driving wall may carry P = 0 (a top wall without confinement)
+  d.wall_stress_ratio = std::abs(d.wall_shear_stress) / std::max(scene.P_drive_wall, model.spec().P_min);
   if (axi) {
     const double R = scene.drive_side == 0 ? ax.lo() : ax.hi();
     d.torque_per_height = 2.0 * std::numbers::pi * R * R * std::abs(d.wall_shear_stress);

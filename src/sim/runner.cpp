@@ -96,10 +96,13 @@ RunOutput run_case(Case& c) {
 
   KinsolOptions kopt;
   kopt.ftol = c.number("solver.ftol");
-  kopt.max_iters = static_cast<int>(c.integer("solver.max_iters"));
+  const long max_iters = c.integer("solver.max_iters");
   if (!(kopt.ftol > 0.0 && kopt.ftol < 1.0)) throw InputError("solver.ftol must lie in (0, 1)");
-  if (kopt.max_iters < 1) throw InputError("solver.max_iters must be at least 1");
-  const double arrest_log_g = std::log(c.number("solver.arrest_ratio") * scene.g_nominal);
+  if (max_iters < 1 || max_iters > 100000) throw InputError("solver.max_iters must lie in [1, 100000]");
+  kopt.max_iters = static_cast<int>(max_iters);
+  const double arrest_ratio = c.number("solver.arrest_ratio");
+  if (!(arrest_ratio > 0.0 && arrest_ratio < 1.0)) throw InputError("solver.arrest_ratio must lie in (0, 1)");
+  const double arrest_log_g = std::log(arrest_ratio * scene.g_nominal);
   // (also used on the coarse grids of sequencing: size taken from the state)
   kopt.collapsed = [arrest_log_g](const std::vector<double>& yy) {
     return max_log_g(yy, static_cast<int>(yy.size() / 2)) < arrest_log_g;
@@ -157,6 +160,7 @@ RunOutput run_case(Case& c) {
       iopt.output_times.push_back(0.0);
       for (long k = 0; k < n_out; ++k)
         iopt.output_times.push_back(t_first * std::pow(iopt.t_end / t_first, static_cast<double>(k) / (n_out - 1)));
+      iopt.output_times.back() = iopt.t_end;  // exactly, not one rounding away
     }
     for (std::size_t k = 0; k < iopt.output_times.size(); ++k) {
       const double t = iopt.output_times[k];
@@ -254,13 +258,11 @@ RunOutput run_case(Case& c) {
   double res_tol = kopt.ftol;
   if (mode == "transient-to-steady" && !c.flag("solver.polish"))
     res_tol = std::max(res_tol, 2.0 * c.number("solver.ss_tol") + c.number("solver.rtol") + c.number("solver.atol"));
-  if (out.state == "steady") {
-    out.converged = res_norm <= res_tol;
-    if (!out.converged)
-      throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
-  } else {
-    out.converged = out.state == "transient";  // a transient run that reached its end time
-  }
+  // `converged`: the final state passes the steady residual check (for a transient: its end
+  // state happens to be steady; an arrested state never is).
+  out.converged = out.state != "arrested" && res_norm <= res_tol;
+  if (out.state == "steady" && !out.converged)
+    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
   out.y = y;
 
   const Fields f = model.fields(y.data());
@@ -279,6 +281,7 @@ RunOutput run_case(Case& c) {
   s["mode"] = mode;
   s["state"] = out.state;
   s["converged"] = out.converged;
+  if (mode != "steady") s["end_time_reached"] = out.state == "transient";
   s["flowing"] = out.state != "arrested";
   s["residual_max_norm"] = res_norm;
   s["residual_tolerance"] = res_tol;
@@ -334,19 +337,28 @@ RunOutput run_case(Case& c) {
                 {"kinsol_residual_evals", double(kin_stats.residual_evals)},
                 {"kinsol_jacobian_evals", double(kin_stats.jacobian_evals)},
                 {"solve_wall_time_s", solve_seconds}};
-  for (const auto& fld : data.fields)
-    if (!all_finite(fld.values))
-      throw SolverError("field '" + fld.name + "' has non-finite values; no output written", 0, t_final);
+  for (const auto* group : {&data.fields, &data.local, &data.series_scalars, &data.series_fields})
+    for (const auto& fld : *group)
+      if (!all_finite(fld.values))
+        throw SolverError("output '" + fld.name + "' has non-finite values; no output written", 0, t_final);
+  for (const auto& [k, v] : s.items())
+    if (v.is_number_float() && !std::isfinite(v.get<double>()))
+      throw SolverError("summary value '" + k + "' is not finite; no output written", 0, t_final);
   return out;
 }
 
 RunOutput run_and_write(Case& c, const std::string& dir) {
   RunOutput out = run_case(c);
-  std::filesystem::create_directories(dir);
-  const std::string base = (std::filesystem::path(dir) / c.name()).string();
-  write_text_atomic(base + ".resolved.toml", c.resolved_toml());
-  write_hdf5(base + ".h5", out.data);
-  write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), out.summary.dump(2) + "\n");
+  // An output that cannot be written is a problem of the given directory: an input error.
+  try {
+    std::filesystem::create_directories(dir);
+    const std::string base = (std::filesystem::path(dir) / c.name()).string();
+    write_text_atomic(base + ".resolved.toml", c.resolved_toml());
+    write_hdf5(base + ".h5", out.data);
+    write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), out.summary.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("cannot write the results to '{}': {}", dir, e.what()));
+  }
   return out;
 }
 

@@ -37,7 +37,10 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
 
 // Keeps IDA's last error message for the SolverError text instead of printing it.
 void keep_ida_message(int, const char*, const char* function, char* msg, void* user) {
-  *static_cast<std::string*>(user) = fmt::format("{}: {}", function, msg);
+  try {
+    *static_cast<std::string*>(user) = fmt::format("{}: {}", function, msg);
+  } catch (...) {
+  }
 }
 
 struct IdaMem {

@@ -105,6 +105,10 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   detail::check_flag(KINSetScaledStepTol(mem, opt.steptol), "KINSetScaledStepTol");
   detail::check_flag(KINSetNumMaxIters(mem, opt.max_iters), "KINSetNumMaxIters");
   detail::check_flag(KINSetMaxBetaFails(mem, 50), "KINSetMaxBetaFails");
+  // KINSOL's line search treats a failed (non-finite) residual after its first trial as fatal;
+  // capping the scaled Newton step (ln g changes by a few units per cell at most) keeps exp(ln g)
+  // finite while the search grows the step.
+  detail::check_flag(KINSetMaxNewtonStep(mem, 10.0 * std::sqrt(static_cast<double>(n))), "KINSetMaxNewtonStep");
   KinsolResult res;
   res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
   res.y.assign(u.data(), u.data() + n);
@@ -190,8 +194,8 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
                                 "pseudo-transient continuation stalled after {} steps (residual {:.3g} from {:.3g})",
                                 direct.flag, direct.residual_norm, step, r_old, r_start),
                     direct.flag, 0.0,
-                    "the scene may have no flowing steady state (below onset g collapses to 0); "
-                    "try mode = \"transient-to-steady\" to see the evolution");
+                    "try mode = \"transient-to-steady\" to follow the evolution (it also shows whether the "
+                    "scene arrests), a coarser or less stretched grid, or a different initial state");
 }
 
 }  // namespace ngf
@@ -209,8 +213,8 @@ double time_factor_and_solve(const DaeSystem& sys, const std::vector<double>& y,
     std::fill(b.data(), b.data() + n, 1.0);
     const auto t0 = std::chrono::steady_clock::now();
     if (detail::fill_jacobian(sys, 0.0, 0.0, y.data(), nullptr, la.A) != 0) throw SolverError("Jacobian evaluation failed");
-    detail::check_flag(SUNLinSolSetup(la.LS, la.A), "SUNLinSolSetup");
-    detail::check_flag(SUNLinSolSolve(la.LS, la.A, x.v, b.v, 0.0), "SUNLinSolSolve");
+    if (SUNLinSolSetup(la.LS, la.A) != 0) throw SolverError("benchmark floor: the Jacobian is singular");
+    if (SUNLinSolSolve(la.LS, la.A, x.v, b.v, 0.0) != 0) throw SolverError("benchmark floor: linear solve failed");
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   return best;

@@ -29,7 +29,11 @@ LinearAlgebra::LinearAlgebra(const DaeSystem& sys, N_Vector tmpl, SUNContext ctx
   A = SUNBandMatrix(sys.size(), mu, ml, ctx);
   if (!A) throw SolverError("SUNBandMatrix failed");
   LS = SUNLinSol_Band(tmpl, A, ctx);
-  if (!LS) throw SolverError("SUNLinSol_Band failed");
+  if (!LS) {
+    SUNMatDestroy(A);
+    A = nullptr;
+    throw SolverError("SUNLinSol_Band failed");
+  }
 }
 
 LinearAlgebra::~LinearAlgebra() {

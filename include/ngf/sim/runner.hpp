@@ -31,7 +31,7 @@ RunOutput run_and_write(Case& c, const std::string& dir);
 struct Diagnostics {
   double w_wall = 0;            // normalising velocity
   double wall_shear_stress = 0; // tau at the driving wall (Pa)
-  double wall_stress_ratio = 0; // |tau| / P at the driving wall
+  double wall_stress_ratio = 0; // |tau| / max(P, P_min) at the driving wall
   double torque_per_height = 0; // annular: 2 pi R^2 tau (N m/m)
   double flow_rate = 0;         // int w dy (m^2/s) or int omega r dr (m^2/s)
   double max_g = 0;
