@@ -113,3 +113,71 @@ INSTANTIATE_TEST_SUITE_P(
         JacCase{"annular_reduced", "[case]\nscene='annular'\nform='reduced'\n[grid]\nn=9\n"},
         JacCase{"chute_reduced_alpha1", "[case]\nscene='chute'\nform='reduced'\n[material]\nalpha=1.0\n[grid]\nn=6\n"}),
     [](const auto& info) { return std::string(info.param.name); });
+
+// Boundary conditions and terms that no shipped scene combines, on specs built directly:
+// traction on a high axisymmetric wall and on a low planar wall, a free axisymmetric wall,
+// prescribed g in axisymmetric geometry, an active pressure floor, an extra fluidity source and
+// a momentum source.
+namespace {
+
+AntiPlaneModel direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, FluidityBC glo, FluidityBC ghi, Form form,
+                            bool floor_active, bool sources, std::vector<double>& y) {
+  AntiPlaneSpec s;
+  s.geometry = geo;
+  s.form = form;
+  const int n = 7;
+  s.axis = {geo == Geometry::axisymmetric ? 0.02 : 0.0, geo == Geometry::axisymmetric ? 0.05 : 0.03, n, Cluster::both, 1.5};
+  const Axis ax(s.axis);
+  for (int i = 0; i < n; ++i) s.P.push_back(20.0 + 400.0 * (ax.hi() - ax.centres()[i]));
+  s.P_min = floor_active ? 25.0 : 0.0;  // above P in the top cells when active
+  if (sources) {
+    for (int i = 0; i < n; ++i) {
+      s.body_force.push_back(3.0 + std::sin(i));
+      s.g_source.push_back(1e-3 * (1.0 + 0.5 * std::cos(i)));
+    }
+  }
+  s.w_lo = lo;
+  s.w_hi = hi;
+  s.g_lo = glo;
+  s.g_hi = ghi;
+  s.w_scale = 1e-3;
+  AntiPlaneModel m(s);
+  y.assign(2 * n, 0.0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < n; ++i) y[AntiPlaneModel::iu(i)] = std::log(0.05) + 0.4 * u(rng);
+  m.solve_momentum(y.data());
+  for (int i = 0; i < n; ++i) y[AntiPlaneModel::iw(i)] *= 1.0 + 0.02 * u(rng);
+  return m;
+}
+
+}  // namespace
+
+TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
+  using VB = VelocityBC;
+  using FB = FluidityBC;
+  struct C {
+    const char* name;
+    Geometry geo;
+    VB lo, hi;
+    FB glo, ghi;
+    Form form;
+    bool floor, sources;
+  };
+  const C cases[] = {
+      {"axi_traction_high", Geometry::axisymmetric, {VB::velocity, 0.0}, {VB::traction, 8.0}, {}, {}, Form::dynamic, false, false},
+      {"planar_traction_low", Geometry::planar, {VB::traction, -6.0}, {VB::velocity, 0.0}, {}, {}, Form::dynamic, false, false},
+      {"axi_free_high", Geometry::axisymmetric, {VB::velocity, 0.01}, {VB::free, 0.0}, {}, {}, Form::dynamic, false, true},
+      {"axi_value_g", Geometry::axisymmetric, {VB::velocity, 0.01}, {VB::velocity, 0.0}, {FB::dirichlet, 0.2},
+       {FB::dirichlet, 0.01}, Form::dynamic, false, false},
+      {"planar_floor_sources", Geometry::planar, {VB::velocity, 0.0}, {VB::velocity, 1e-3}, {}, {}, Form::dynamic, true, true},
+      {"axi_reduced_floor_sources", Geometry::axisymmetric, {VB::velocity, 0.01}, {VB::velocity, 0.0}, {FB::dirichlet, 0.1}, {},
+       Form::reduced, true, true},
+  };
+  for (const C& c : cases) {
+    SCOPED_TRACE(c.name);
+    std::vector<double> y;
+    const AntiPlaneModel m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, y);
+    for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(m, y, cj), 1e-4) << c.name << " cj = " << cj;
+  }
+}
