@@ -42,7 +42,7 @@ add_library(ngf_core STATIC
   src/solvers/kinsol_driver.cpp
   src/scenes/scene.cpp
   src/scenes/local_limit.cpp
-  src/io/case.cpp
+  src/config/case.cpp
   src/io/hdf5_writer.cpp
   src/io/summary.cpp
   src/sim/diagnostics.cpp

@@ -6,7 +6,7 @@
 #include <map>
 #include <random>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/scenes/scene.hpp"
 

@@ -34,7 +34,7 @@
 #include <string>
 #include <vector>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/physics/rheology.hpp"
 #include "ngf/scenes/scene.hpp"

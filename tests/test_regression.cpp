@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/sim/runner.hpp"
 #include "ngf/version.hpp"
 

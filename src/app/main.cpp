@@ -8,7 +8,7 @@
 #include <numbers>
 
 #include "ngf/errors.hpp"
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/io/summary.hpp"
 #include "ngf/scenes/scene.hpp"

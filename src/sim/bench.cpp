@@ -8,7 +8,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 #include "ngf/sim/runner.hpp"

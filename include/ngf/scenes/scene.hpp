@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/model/antiplane_model.hpp"
 
 namespace ngf {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/solvers/ida_driver.hpp"

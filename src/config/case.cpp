@@ -1,7 +1,7 @@
-// Strict case files (see include/ngf/io/case.hpp). The schema below is the single list of keys:
+// Strict case files (see include/ngf/config/case.hpp). The schema below is the single list of keys:
 // their types, units, defaults and the scenes that use them; `ngf describe` and the resolved
 // case are generated from it.
-#include "ngf/io/case.hpp"
+#include "ngf/config/case.hpp"
 
 #include <toml++/toml.h>
 
