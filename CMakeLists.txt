@@ -37,17 +37,22 @@ add_library(ngf_core STATIC
   src/physics/rheology.cpp
   src/mesh/grid.cpp
   src/model/antiplane_model.cpp
+  src/model/antiplane_model_2d.cpp
   src/solvers/sundials_common.cpp
   src/solvers/ida_driver.cpp
   src/solvers/kinsol_driver.cpp
   src/scenes/scene.cpp
   src/scenes/local_limit.cpp
+  src/scenes/split_bottom.cpp
   src/config/case.cpp
   src/io/hdf5_writer.cpp
   src/io/summary.cpp
+  src/io/xdmf.cpp
   src/sim/diagnostics.cpp
   src/sim/runner.cpp
+  src/sim/run_common.cpp
   src/sim/bench.cpp
+  src/sim/band_fit.cpp
 )
 target_include_directories(ngf_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(ngf_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -23,7 +23,8 @@ const double nan_ = std::numeric_limits<double>::quiet_NaN();
 using V = std::vector<std::string>;
 
 std::vector<KeyInfo> make_schema() {
-  const V planar{"planar_shear"}, annular{"annular"}, chute{"chute"};
+  const V planar{"planar_shear"}, annular{"annular"}, chute{"chute"}, sbsc{"split_bottom"};
+  const V one_d{"planar_shear", "annular", "chute"};
   std::vector<KeyInfo> s = {
       {"case.name", KeyType::string, std::string(""), "", "name of the case; default: the file name without .toml", {}, {}, {}},
       {"case.scene", KeyType::string, std::string(""), "", "scene to simulate (required)", {}, scene_names(), {}},
@@ -47,12 +48,21 @@ std::vector<KeyInfo> make_schema() {
       {"material.phi", KeyType::number_or_auto, std::string("auto"), "", "solid fraction (hydrogel 0.64)", {}, {}, {}},
       {"material.t0", KeyType::number, 1.0, "s", "fluidity time scale; sets transient times only", {}, {}, {}},
 
-      {"gravity.G", KeyType::number, 9.81, "m/s^2", "gravitational acceleration", {"planar_shear", "chute"}, {}, {}},
+      {"gravity.G", KeyType::number, 9.81, "m/s^2", "gravitational acceleration", {"planar_shear", "chute", "split_bottom"}, {}, {}},
 
       {"geometry.L", KeyType::number, 0.048, "m", "gap between the fixed wall (y = 0) and the driving wall (y = L)", planar, {}, {}},
       {"geometry.R_i", KeyType::number, 0.02, "m", "inner (driving) cylinder radius", annular, {}, {}},
       {"geometry.R_o", KeyType::number, 0.06, "m", "outer (fixed) cylinder radius", annular, {}, {}},
-      {"geometry.H", KeyType::number, 0.048, "m", "layer thickness normal to the base", chute, {}, {}},
+      {"geometry.H", KeyType::number, 0.048, "m", "layer thickness normal to the base (chute); fill height (split_bottom)",
+       {"chute", "split_bottom"}, {}, {{"split_bottom", 0.05}}},
+      {"geometry.R_S", KeyType::number, 0.0475, "m", "split radius: the bottom disk r < R_S rotates, the ring beyond is still", sbsc, {}, {}},
+      {"geometry.R_shaft", KeyType::number, 0.005, "m",
+       "radius of the central shaft, rotating with the disk (an assumption: the paper does not give it)", sbsc, {}, {}},
+      {"geometry.R_out", KeyType::number, 0.07, "m", "radius of the still outer wall (an assumption: the paper does not give it)", sbsc, {}, {}},
+      {"geometry.split_width", KeyType::number_or_auto, std::string("auto"), "m",
+       "the bottom speed falls linearly from omega0 to 0 over [R_S - w/2, R_S + w/2]; auto: one particle diameter d; "
+       "0: the sharp split (stress singular there: velocities converge with the grid, the torque does not)", sbsc, {}, {}},
+      {"drive.omega0", KeyType::number, 0.02, "rad/s", "angular speed of the disk and shaft", sbsc, {}, {}},
       {"geometry.theta_deg", KeyType::number, 11.0, "deg", "inclination of the base", chute, {}, {}},
 
       {"drive.kind", KeyType::string, std::string("speed"), "",
@@ -64,25 +74,30 @@ std::vector<KeyInfo> make_schema() {
       {"drive.inner_torque", KeyType::number, nan_, "N m/m",
        "torque per unit height applied by the inner wall (drive.kind = torque)", annular, {}, {}},
 
-      {"pressure.P_top", KeyType::number, 100.0, "Pa", "confining pressure at the top (planar, chute) or uniform (annular)", {}, {},
-       {{"chute", 0.0}}},
+      {"pressure.P_top", KeyType::number, 100.0, "Pa",
+       "confining pressure at the top (planar, chute), uniform (annular), of the top plate (split_bottom; 0: free surface)", {}, {},
+       {{"chute", 0.0}, {"split_bottom", 0.0}}},
       {"pressure.gravity", KeyType::boolean, false, "", "add the weight of the layer to P (planar_shear; depth measured from the top wall)", planar, {}, {}},
       {"pressure.P_min", KeyType::number_or_auto, std::string("auto"), "Pa",
        "pressure floor in the inertial number I (and so in g_loc); the stress ratio uses the unfloored P. "
        "auto: weight of half a particle layer, phi drho G_n d / 2 (0 without gravity)", {}, {}, {}},
 
-      {"fluidity.bc_lo", KeyType::string, std::string("zero_flux"), "",
-       "fluidity condition at the low end (y = 0 or r = R_i): zero_flux | value", {}, {"zero_flux", "value"},
+      {"fluidity.bc_lo", KeyType::string, std::string("zero_flux"), "",  // 1D scenes only
+       "fluidity condition at the low end (y = 0 or r = R_i): zero_flux | value", one_d, {"zero_flux", "value"},
        {{"chute", std::string("value")}}},
-      {"fluidity.bc_hi", KeyType::string, std::string("zero_flux"), "", "fluidity condition at the high end: zero_flux | value", {},
+      {"fluidity.bc_hi", KeyType::string, std::string("zero_flux"), "", "fluidity condition at the high end: zero_flux | value", one_d,
        {"zero_flux", "value"}, {}},
-      {"fluidity.g_lo", KeyType::number, 0.0, "1/s", "g at the low end when bc_lo = value (chute: 0, a rough base)", {}, {}, {}},
-      {"fluidity.g_hi", KeyType::number, 0.0, "1/s", "g at the high end when bc_hi = value", {}, {}, {}},
+      {"fluidity.g_lo", KeyType::number, 0.0, "1/s", "g at the low end when bc_lo = value (chute: 0, a rough base)", one_d, {}, {}},
+      {"fluidity.g_hi", KeyType::number, 0.0, "1/s", "g at the high end when bc_hi = value", one_d, {}, {}},
 
-      {"grid.n", KeyType::integer, 400L, "", "number of cells (at least 3)", {}, {}, {}},
-      {"grid.cluster", KeyType::string, std::string("none"), "", "where stretching puts small cells: none | low | high | both", {},
+      {"grid.n", KeyType::integer, 400L, "", "number of cells (at least 3)", one_d, {}, {}},
+      {"grid.nr", KeyType::integer, 120L, "", "cells along r", sbsc, {}, {}},
+      {"grid.nz", KeyType::integer, 60L, "", "cells along z", sbsc, {}, {}},
+      {"grid.r_beta", KeyType::number, 3.0, "", "sinh clustering of the r cells about the split radius R_S (0 = uniform)", sbsc, {}, {}},
+      {"grid.z_beta", KeyType::number, 1.5, "", "tanh clustering of the z cells towards the bottom (0 = uniform)", sbsc, {}, {}},
+      {"grid.cluster", KeyType::string, std::string("none"), "", "where stretching puts small cells: none | low | high | both", one_d,
        {"none", "low", "high", "both"}, {}},
-      {"grid.beta", KeyType::number, 0.0, "", "tanh stretching strength (0 = uniform, up to 20; the largest cell may be at most 1e6 times the smallest)", {}, {}, {}},
+      {"grid.beta", KeyType::number, 0.0, "", "tanh stretching strength (0 = uniform, up to 20; the largest cell may be at most 1e6 times the smallest)", one_d, {}, {}},
 
       {"initial.kind", KeyType::string, std::string("auto"), "",
        "initial state (the start of a transient, the first guess of a steady solve): estimate = local-rheology "
@@ -114,7 +129,9 @@ std::vector<KeyInfo> make_schema() {
        "a state whose max g is below this times the nominal fluidity counts as arrested (g -> 0)", {}, {}, {}},
 
       {"output.dir", KeyType::string, std::string(""), "", "output directory; default out/<case name> (--out overrides)", {}, {}, {}},
-      {"output.probes", KeyType::list, std::vector<double>{}, "m", "positions (y or r) where w/w_wall, g, mu are reported; default: quarter points", {}, {}, {}},
+      {"output.probes", KeyType::list, std::vector<double>{}, "m",
+       "1D: positions (y or r) where w/w_wall, g, mu are reported, default the quarter points; split_bottom: "
+       "pairs (r/R_S, z/H) flattened, default [0.5, 0.5, 0.8, 0.5, 0.8, 0.9, 1.0, 0.5] (then dimensionless)", {}, {}, {}},
       {"output.fields", KeyType::list, std::vector<double>{}, "", "(reserved)", {}, {}, {}},
       {"output.local_solution", KeyType::boolean, false, "", "also write the local (A = 0) solution of the scene", {}, {}, {}},
       {"output.snapshots", KeyType::boolean, true, "", "write field snapshots of transient runs at the output times", {}, {}, {}},
@@ -204,7 +221,7 @@ CaseValue convert(const KeyInfo& k, const toml::node& node) {
 }  // namespace
 
 const std::vector<std::string>& scene_names() {
-  static const std::vector<std::string> names{"planar_shear", "annular", "chute"};
+  static const std::vector<std::string> names{"planar_shear", "annular", "chute", "split_bottom"};
   return names;
 }
 

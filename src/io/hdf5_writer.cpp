@@ -229,6 +229,16 @@ void validate(const std::string& path, const ResultData& d) {
           (group == "/series" && f.name == "time"))
         bad("invalid dataset name '" + f.name + "' in " + group);
   };
+  if (!d.field_shape.empty()) {
+    std::size_t cells = 1;
+    for (std::size_t k : d.field_shape) cells *= k;
+    for (const auto* group : {&d.fields, &d.local})
+      for (const auto& f : *group)
+        if (f.values.size() != cells) bad("field " + f.name + " does not match field_shape");
+    for (const auto& f : d.series_fields)
+      if (d.times.empty() || f.values.size() != cells * d.times.size())
+        bad("series field " + f.name + " does not match nt x field_shape");
+  }
   check_names(d.fields, "/fields");
   check_names(d.local, "/local");
   check_names(d.series_scalars, "/series");
@@ -260,14 +270,17 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
   };
   {
     Group g = w.create_group(file, "grid");
-    w.double_dataset(g.get(), "/grid", "centres", vec(d.centres), d.centres.data(), "m");
-    w.double_dataset(g.get(), "/grid", "faces", vec(d.faces), d.faces.data(), "m");
+    if (!d.centres.empty()) w.double_dataset(g.get(), "/grid", "centres", vec(d.centres), d.centres.data(), "m");
+    if (!d.faces.empty()) w.double_dataset(g.get(), "/grid", "faces", vec(d.faces), d.faces.data(), "m");
+    for (const auto& f : d.grid) w.double_dataset(g.get(), "/grid", f.name, vec(f.values), f.values.data(), f.unit);
     g.close(w.path(), "group /grid");
   }
+  std::vector<hsize_t> shape(d.field_shape.begin(), d.field_shape.end());
+  const auto field_dims = [&](const std::vector<double>& v) { return shape.empty() ? vec(v) : shape; };
   const auto field_group = [&](const std::string& name, const std::vector<ResultData::Field>& fs) {
     Group g = w.create_group(file, name);
     for (const auto& f : fs)
-      w.double_dataset(g.get(), "/" + name, f.name, vec(f.values), f.values.data(), f.unit);
+      w.double_dataset(g.get(), "/" + name, f.name, field_dims(f.values), f.values.data(), f.unit);
     g.close(w.path(), "group /" + name);
   };
   field_group("fields", d.fields);
@@ -280,7 +293,11 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
     for (const auto& s : d.series_scalars)
       w.double_dataset(g.get(), "/series", s.name, vec(s.values), s.values.data(), s.unit);
     for (const auto& s : d.series_fields) {
-      const std::vector<hsize_t> dims{nt, static_cast<hsize_t>(s.values.size()) / nt};
+      std::vector<hsize_t> dims{nt, static_cast<hsize_t>(s.values.size()) / nt};
+      if (!shape.empty()) {
+        dims.resize(1);
+        dims.insert(dims.end(), shape.begin(), shape.end());
+      }
       w.double_dataset(g.get(), "/series", s.name, dims, s.values.data(), s.unit);
     }
     g.close(w.path(), "group /series");

@@ -9,9 +9,15 @@
 namespace ngf {
 
 namespace {
-// Map of the uniform parameter s in [0, 1] onto [0, 1], clustering points where asked.
-double stretch(double s, Cluster c, double beta) {
+// Map of the uniform parameter s in [0, 1] onto [0, 1], clustering points where asked; p is the
+// interior clustering point as a fraction of the axis. The interior map is
+// p (1 + sinh(beta (s - B)) / sinh(beta B)), with B chosen so that s = 1 maps to 1.
+double stretch(double s, Cluster c, double beta, double p) {
   if (c == Cluster::none || beta < 1e-8) return s;
+  if (c == Cluster::interior) {
+    const double B = 0.5 / beta * std::log((1.0 + (std::exp(beta) - 1.0) * p) / (1.0 + (std::exp(-beta) - 1.0) * p));
+    return p * (1.0 + std::sinh(beta * (s - B)) / std::sinh(beta * B));
+  }
   switch (c) {
     case Cluster::low: return 1.0 + std::tanh(beta * (s - 1.0)) / std::tanh(beta);
     case Cluster::high: return std::tanh(beta * s) / std::tanh(beta);
@@ -26,10 +32,13 @@ Axis::Axis(const AxisSpec& spec) {
   if (!(spec.hi > spec.lo)) throw InputError("grid: the domain end must exceed its start");
   if (spec.beta < 0.0 || spec.beta > 20.0)
     throw InputError("grid.beta = " + std::to_string(spec.beta) + ": must lie in [0, 20]");
+  const double p = (spec.center - spec.lo) / (spec.hi - spec.lo);
+  if (spec.cluster == Cluster::interior && !(p > 0.0 && p < 1.0))
+    throw InputError("grid: the clustering point must lie inside the domain");
   faces_.resize(spec.n + 1);
   for (int f = 0; f <= spec.n; ++f) {
     const double s = static_cast<double>(f) / spec.n;
-    faces_[f] = spec.lo + (spec.hi - spec.lo) * stretch(s, spec.cluster, spec.beta);
+    faces_[f] = spec.lo + (spec.hi - spec.lo) * stretch(s, spec.cluster, spec.beta, p);
   }
   faces_.front() = spec.lo;
   faces_.back() = spec.hi;
@@ -63,6 +72,7 @@ std::string to_string(Cluster c) {
     case Cluster::low: return "low";
     case Cluster::high: return "high";
     case Cluster::both: return "both";
+    case Cluster::interior: return "interior";
   }
   return "none";
 }

@@ -230,13 +230,7 @@ int AntiPlaneModel::residual(double /*t*/, const double* y, const double* yp, do
     // t0 u': the time derivative of the dynamic form; in the (steady) reduced form only a
     // pseudo-time for continuation, never integrated by IDA.
     double Fg = -A2d2 * L + mat.t0 * (yp ? yp[iu(i)] : 0.0);
-    if (spec_.form == Form::dynamic) {
-      Fg += mat.mu_s - mu + mat.b * std::pow(I, mat.alpha);
-    } else if (mu <= mat.mu_s) {
-      Fg += mat.mu_s - mu;
-    } else {
-      Fg += mat.alpha * (mu - mat.mu_s) * (1.0 - rheology::inertial_loc(mat, mu) / I);
-    }
+    Fg += rheology::fluidity_local_term(mat, spec_.form == Form::reduced, mu, I).value;
     if (!spec_.g_source.empty()) Fg -= spec_.g_source[i] / e[i].g;
     F[iu(i)] = Fg;
   }
@@ -345,18 +339,8 @@ int AntiPlaneModel::jacobian(double /*t*/, double cj, const double* y, const dou
       dLdu[1] -= ag_[n_] * (spec_.g_hi.value / E.g) / (xf[n_] - x_[i]) / Vg_[i];
     // local part: dF/dmu and dF/dI
     const double mu = E.mu, I = E.I;
-    double dFdmu, dFdI;
-    if (spec_.form == Form::dynamic) {
-      dFdmu = -1.0;
-      dFdI = mat.b * mat.alpha * std::pow(I, mat.alpha - 1.0);
-    } else if (mu <= mat.mu_s) {
-      dFdmu = -1.0;
-      dFdI = 0.0;
-    } else {
-      const double r = rheology::inertial_loc(mat, mu) / I;
-      dFdmu = mat.alpha * (1.0 - r) - r;
-      dFdI = mat.alpha * (mu - mat.mu_s) * r / I;
-    }
+    const rheology::LocalTerm lt = rheology::fluidity_local_term(mat, spec_.form == Form::reduced, mu, I);
+    const double dFdmu = lt.d_mu, dFdI = lt.d_I;
     const double sg = s_[i] * E.g;  // dI = s g (dmu + mu du_i)
     const double dFdmu_tot = dFdmu + dFdI * sg;
     for (int k = 0; k < 3; ++k) {

@@ -69,5 +69,16 @@ double homogeneous_transient(const Material& m, double mu, double P, double g0, 
   return std::pow(u, -1.0 / m.alpha);
 }
 
+LocalTerm fluidity_local_term(const Material& m, bool reduced, double mu, double I) {
+  if (!reduced) {
+    const double bIa = m.b * std::pow(I, m.alpha);
+    return {m.mu_s - mu + bIa, -1.0, m.alpha * bIa / I};
+  }
+  if (mu <= m.mu_s) return {m.mu_s - mu, -1.0, 0.0};
+  const double r = inertial_loc(m, mu) / I;
+  // d(I_loc)/dmu = I_loc / (alpha (mu - mu_s))
+  return {m.alpha * (mu - m.mu_s) * (1.0 - r), m.alpha * (1.0 - r) - r, m.alpha * (mu - m.mu_s) * r / I};
+}
+
 }  // namespace rheology
 }  // namespace ngf

@@ -22,38 +22,6 @@ void require(bool ok, const std::string& msg) {
   if (!ok) throw InputError(msg);
 }
 
-Material material_from(Case& c) {
-  Material m;
-  if (!Material::preset(c.str("material.preset"), m)) throw InputError("material.preset: unknown preset");
-  struct Item {
-    const char* key;
-    double* field;
-  };
-  const Item items[] = {{"material.mu_s", &m.mu_s}, {"material.A", &m.A},       {"material.b", &m.b},
-                        {"material.alpha", &m.alpha}, {"material.d", &m.d},     {"material.rho", &m.rho},
-                        {"material.drho", &m.drho}, {"material.phi", &m.phi}};
-  for (const auto& it : items) {
-    if (c.is_auto(it.key)) c.resolve(it.key, *it.field);
-    *it.field = c.number(it.key);
-  }
-  m.t0 = c.number("material.t0");
-  auto pos = [](const char* key, double v, const char* why) {
-    require(std::isfinite(v) && v > 0.0, fmt::format("{} = {}: must be positive ({})", key, v, why));
-  };
-  pos("material.mu_s", m.mu_s, "the static yield stress ratio");
-  pos("material.b", m.b, "the local rheology coefficient");
-  pos("material.alpha", m.alpha, "the rate exponent");
-  pos("material.d", m.d, "the particle diameter in m");
-  pos("material.rho", m.rho, "the particle density in kg/m^3");
-  pos("material.phi", m.phi, "the solid fraction");
-  pos("material.t0", m.t0, "the fluidity time scale in s");
-  require(m.phi <= 1.0, fmt::format("material.phi = {}: a solid fraction cannot exceed 1", m.phi));
-  require(std::isfinite(m.A) && m.A > 0.0,
-          fmt::format("material.A = {}: must be positive; A = 0 is the local limit, which this solver "
-                      "does not integrate (use output.local_solution = true for the local profile)", m.A));
-  require(std::isfinite(m.drho) && m.drho >= 0.0, fmt::format("material.drho = {}: must be >= 0", m.drho));
-  return m;
-}
 
 FluidityBC fluidity_bc(Case& c, const char* kind_key, const char* value_key) {
   FluidityBC bc;
@@ -100,11 +68,44 @@ std::vector<double> creep_estimate(const AntiPlaneSpec& s, const LocalSolution& 
 
 }  // namespace
 
+Material scene_material(Case& c) {
+  Material m;
+  if (!Material::preset(c.str("material.preset"), m)) throw InputError("material.preset: unknown preset");
+  struct Item {
+    const char* key;
+    double* field;
+  };
+  const Item items[] = {{"material.mu_s", &m.mu_s}, {"material.A", &m.A},       {"material.b", &m.b},
+                        {"material.alpha", &m.alpha}, {"material.d", &m.d},     {"material.rho", &m.rho},
+                        {"material.drho", &m.drho}, {"material.phi", &m.phi}};
+  for (const auto& it : items) {
+    if (c.is_auto(it.key)) c.resolve(it.key, *it.field);
+    *it.field = c.number(it.key);
+  }
+  m.t0 = c.number("material.t0");
+  auto pos = [](const char* key, double v, const char* why) {
+    require(std::isfinite(v) && v > 0.0, fmt::format("{} = {}: must be positive ({})", key, v, why));
+  };
+  pos("material.mu_s", m.mu_s, "the static yield stress ratio");
+  pos("material.b", m.b, "the local rheology coefficient");
+  pos("material.alpha", m.alpha, "the rate exponent");
+  pos("material.d", m.d, "the particle diameter in m");
+  pos("material.rho", m.rho, "the particle density in kg/m^3");
+  pos("material.phi", m.phi, "the solid fraction");
+  pos("material.t0", m.t0, "the fluidity time scale in s");
+  require(m.phi <= 1.0, fmt::format("material.phi = {}: a solid fraction cannot exceed 1", m.phi));
+  require(std::isfinite(m.A) && m.A > 0.0,
+          fmt::format("material.A = {}: must be positive; A = 0 is the local limit, which this solver "
+                      "does not integrate (use output.local_solution = true for the local profile)", m.A));
+  require(std::isfinite(m.drho) && m.drho >= 0.0, fmt::format("material.drho = {}: must be >= 0", m.drho));
+  return m;
+}
+
 SceneSetup build_scene(Case& c) {
   SceneSetup out;
   out.scene = c.scene();
   AntiPlaneSpec& s = out.spec;
-  s.material = material_from(c);
+  s.material = scene_material(c);
   const Material& m = s.material;
   const std::string form = c.str("case.form");
   s.form = form == "reduced" ? Form::reduced : Form::dynamic;

@@ -10,33 +10,15 @@
 #include "ngf/errors.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 #include "ngf/version.hpp"
+#include "run_common.hpp"
 
 namespace ngf {
 
 namespace {
 
-double max_log_g(const std::vector<double>& y, int n) {
-  double m = -INFINITY;
-  for (int i = 0; i < n; ++i) m = std::max(m, y[AntiPlaneModel::iu(i)]);
-  return m;
-}
-
-// max over cells of |t0 dg/dt| / g = |t0 du/dt|: a relative rate, the steady-state measure.
-double steady_measure(const AntiPlaneModel& model, const double* yp) {
-  double m = 0.0;
-  for (int i = 0; i < model.n(); ++i) m = std::max(m, std::abs(yp[AntiPlaneModel::iu(i)]));
-  return m * model.spec().material.t0;
-}
-
-bool all_finite(const std::vector<double>& v) {
-  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-}
-
-nlohmann::json stats_json(const SolverStats& s) {
-  return {{"steps", s.steps},           {"residual_evals", s.residual_evals}, {"jacobian_evals", s.jacobian_evals},
-          {"newton_iters", s.newton_iters}, {"error_test_fails", s.error_test_fails},
-          {"convergence_fails", s.convergence_fails}, {"wall_seconds", s.wall_seconds}};
-}
+using detail::all_finite;
+using detail::max_log_g;
+using detail::stats_json;
 
 // Steady solve with grid sequencing: the solution on a 4 times coarser grid (itself found the
 // same way) is interpolated, ln g and w linearly, as the first guess. Newton then needs a few
@@ -94,19 +76,8 @@ RunOutput run_case(Case& c) {
   const int n = model.n();
   const std::string mode = c.str("case.mode");
 
-  KinsolOptions kopt;
-  kopt.ftol = c.number("solver.ftol");
-  const long max_iters = c.integer("solver.max_iters");
-  if (!(kopt.ftol > 0.0 && kopt.ftol < 1.0)) throw InputError("solver.ftol must lie in (0, 1)");
-  if (max_iters < 1 || max_iters > 100000) throw InputError("solver.max_iters must lie in [1, 100000]");
-  kopt.max_iters = static_cast<int>(max_iters);
-  const double arrest_ratio = c.number("solver.arrest_ratio");
-  if (!(arrest_ratio > 0.0 && arrest_ratio < 1.0)) throw InputError("solver.arrest_ratio must lie in (0, 1)");
-  const double arrest_log_g = std::log(arrest_ratio * scene.g_nominal);
-  // (also used on the coarse grids of sequencing: size taken from the state)
-  kopt.collapsed = [arrest_log_g](const std::vector<double>& yy) {
-    return max_log_g(yy, static_cast<int>(yy.size() / 2)) < arrest_log_g;
-  };
+  double arrest_log_g = 0.0;
+  const KinsolOptions kopt = detail::kinsol_options(c, scene.g_nominal, arrest_log_g);
 
   RunOutput out;
   std::vector<double> y;
@@ -136,37 +107,13 @@ RunOutput run_case(Case& c) {
     }
     y = r.y;
     kin_stats = r.stats;
-    if (max_log_g(y, n) < arrest_log_g)
+    if (max_log_g(y) < arrest_log_g)
       throw SolverError("the steady solve landed on g = 0 (no flow): max g is below solver.arrest_ratio times "
                         "the nominal fluidity", 0, 0.0,
                         "the scene is below its flow onset; run mode = \"transient-to-steady\" to confirm the arrest");
     out.state = "steady";
   } else {
-    IdaOptions iopt;
-    iopt.rtol = c.number("solver.rtol");
-    iopt.atol = c.number("solver.atol");
-    if (!(iopt.rtol > 0.0 && iopt.rtol < 1.0)) throw InputError("solver.rtol must lie in (0, 1)");
-    if (!(iopt.atol > 0.0)) throw InputError("solver.atol must be positive");
-    if (c.is_auto("solver.t_end")) c.resolve("solver.t_end", 1e4 * mat.t0);
-    iopt.t_end = c.number("solver.t_end");
-    if (!(iopt.t_end > 0.0)) throw InputError("solver.t_end must be positive (s)");
-    iopt.max_steps = c.integer("solver.max_steps");
-    if (iopt.max_steps < 1) throw InputError("solver.max_steps must be at least 1");
-    iopt.output_times = c.list("solver.output_times");
-    if (iopt.output_times.empty()) {
-      const long n_out = c.integer("solver.n_out");
-      if (n_out < 2) throw InputError("solver.n_out must be at least 2");
-      const double t_first = std::min(1e-3 * mat.t0, iopt.t_end / n_out);
-      iopt.output_times.push_back(0.0);
-      for (long k = 0; k < n_out; ++k)
-        iopt.output_times.push_back(t_first * std::pow(iopt.t_end / t_first, static_cast<double>(k) / (n_out - 1)));
-      iopt.output_times.back() = iopt.t_end;  // exactly, not one rounding away
-    }
-    for (std::size_t k = 0; k < iopt.output_times.size(); ++k) {
-      const double t = iopt.output_times[k];
-      if (!(t >= 0.0 && t <= iopt.t_end) || (k > 0 && !(t > iopt.output_times[k - 1])))
-        throw InputError("solver.output_times must increase and lie in [0, solver.t_end]");
-    }
+    const IdaOptions iopt = detail::ida_options(c, mat.t0);
     const bool snapshots = c.flag("output.snapshots");
     std::vector<double> s_ratio, s_tau, s_torque, s_maxg, s_q, s_meas, snap_w, snap_g;
     auto on_output = [&](double t, const double* yy, const double* yp) {
@@ -178,7 +125,7 @@ RunOutput run_case(Case& c) {
       s_torque.push_back(d.torque_per_height);
       s_maxg.push_back(d.max_g);
       s_q.push_back(d.flow_rate);
-      s_meas.push_back(steady_measure(model, yp));
+      s_meas.push_back(detail::steady_measure(yp, model.size(), mat.t0));
       if (snapshots)
         for (int i = 0; i < n; ++i) {
           snap_w.push_back(yy[AntiPlaneModel::iw(i)]);
@@ -187,7 +134,6 @@ RunOutput run_case(Case& c) {
     };
     const bool to_steady = mode == "transient-to-steady";
     const double ss_tol = c.number("solver.ss_tol");
-    if (!(ss_tol > 0.0)) throw InputError("solver.ss_tol must be positive");
     bool arrested = false, steady = false;
     auto monitor = [&](double, const double* yy, const double* yp) {
       double mlg = -INFINITY;
@@ -196,7 +142,7 @@ RunOutput run_case(Case& c) {
         arrested = true;
         return true;
       }
-      if (to_steady && steady_measure(model, yp) < ss_tol) {
+      if (to_steady && detail::steady_measure(yp, model.size(), mat.t0) < ss_tol) {
         steady = true;
         return true;
       }
@@ -253,11 +199,7 @@ RunOutput run_case(Case& c) {
   // Verification: our own residual, finite values, flowing.
   if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final, "report this case");
   const double res_norm = steady_residual_norm(model, y);
-  // An unpolished steady state detected by IDA has fluidity residuals |t0 u'| up to ss_tol and
-  // momentum residuals at the level of IDA's nonlinear tolerance.
-  double res_tol = kopt.ftol;
-  if (mode == "transient-to-steady" && !c.flag("solver.polish"))
-    res_tol = std::max(res_tol, 2.0 * c.number("solver.ss_tol") + c.number("solver.rtol") + c.number("solver.atol"));
+  const double res_tol = detail::residual_tolerance(c);
   // `converged`: the final state passes the steady residual check (for a transient: its end
   // state happens to be steady; an arrested state never is).
   out.converged = out.state != "arrested" && res_norm <= res_tol;

@@ -16,9 +16,14 @@ namespace ngf {
 
 namespace {
 
+struct IdaUser {
+  const DaeSystem* sys;
+  const detail::LinearAlgebra* la;
+};
+
 int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
   try {
-    const auto* sys = static_cast<const DaeSystem*>(user);
+    const DaeSystem* sys = static_cast<const IdaUser*>(user)->sys;
     return sys->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r));
   } catch (...) {
     return -1;
@@ -28,8 +33,8 @@ int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
 int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatrix J, void* user,
                  N_Vector, N_Vector, N_Vector) {
   try {
-    const auto* sys = static_cast<const DaeSystem*>(user);
-    return detail::fill_jacobian(*sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J);
+    const auto* U = static_cast<const IdaUser*>(user);
+    return detail::fill_jacobian(*U->sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J, U->la);
   } catch (...) {
     return -1;
   }
@@ -88,8 +93,9 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   std::string ida_message;
   detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
   detail::check_flag(IDASVtolerances(mem, 0.0, atol.v), "IDASVtolerances");
-  detail::check_flag(IDASetUserData(mem, const_cast<DaeSystem*>(&sys)), "IDASetUserData");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
+  IdaUser user{&sys, &la};
+  detail::check_flag(IDASetUserData(mem, &user), "IDASetUserData");
   detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");
   detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
   detail::check_flag(IDASetId(mem, id.v), "IDASetId");

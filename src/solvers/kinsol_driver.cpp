@@ -21,6 +21,7 @@ struct KinUser {
   double dt;                       // 0: steady
   const std::vector<double>* y_ref;
   std::vector<double> yp;
+  const detail::LinearAlgebra* la = nullptr;
 };
 
 int kin_residual(N_Vector u, N_Vector f, void* user) {
@@ -42,7 +43,7 @@ int kin_jacobian(N_Vector u, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vect
   try {
     auto* U = static_cast<KinUser*>(user);
     const double cj = U->dt > 0 ? 1.0 / U->dt : 0.0;
-    return detail::fill_jacobian(*U->sys, 0.0, cj, N_VGetArrayPointer(u), nullptr, J);
+    return detail::fill_jacobian(*U->sys, 0.0, cj, N_VGetArrayPointer(u), nullptr, J, U->la);
   } catch (...) {
     return -1;
   }
@@ -98,6 +99,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   detail::check_flag(KINSetErrHandlerFn(mem, quiet_kin, nullptr), "KINSetErrHandlerFn");
   detail::check_flag(KINSetUserData(mem, &user), "KINSetUserData");
   detail::LinearAlgebra la(sys, u.v, ctx.ctx);
+  user.la = &la;
   detail::check_flag(KINSetLinearSolver(mem, la.LS, la.A), "KINSetLinearSolver");
   detail::check_flag(KINSetJacFn(mem, kin_jacobian), "KINSetJacFn");
   detail::check_flag(KINSetMaxSetupCalls(mem, 1), "KINSetMaxSetupCalls");  // exact Newton
@@ -212,7 +214,7 @@ double time_factor_and_solve(const DaeSystem& sys, const std::vector<double>& y,
   for (int r = 0; r < repeats; ++r) {
     std::fill(b.data(), b.data() + n, 1.0);
     const auto t0 = std::chrono::steady_clock::now();
-    if (detail::fill_jacobian(sys, 0.0, 0.0, y.data(), nullptr, la.A) != 0) throw SolverError("Jacobian evaluation failed");
+    if (detail::fill_jacobian(sys, 0.0, 0.0, y.data(), nullptr, la.A, &la) != 0) throw SolverError("Jacobian evaluation failed");
     if (SUNLinSolSetup(la.LS, la.A) != 0) throw SolverError("benchmark floor: the Jacobian is singular");
     if (SUNLinSolSolve(la.LS, la.A, x.v, b.v, 0.0) != 0) throw SolverError("benchmark floor: linear solve failed");
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

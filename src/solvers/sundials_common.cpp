@@ -2,7 +2,11 @@
 #include "sundials_common.hpp"
 
 #include <sunlinsol/sunlinsol_band.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_band.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <algorithm>
 
 #include <cmath>
 #include <stdexcept>
@@ -24,7 +28,23 @@ Vector::~Vector() { N_VDestroy(v); }
 
 LinearAlgebra::LinearAlgebra(const DaeSystem& sys, N_Vector tmpl, SUNContext ctx) {
   const int ml = sys.lower_bandwidth(), mu = sys.upper_bandwidth();
-  if (ml < 0 || mu < 0) throw SolverError("sparse (non-banded) systems are not supported yet");
+  if (ml < 0 || mu < 0) {
+    banded = false;
+    sys.sparsity(row_ptr, cols);
+    const long n = sys.size();
+    if (static_cast<long>(row_ptr.size()) != n + 1) throw SolverError("sparse system without a sparsity pattern");
+    A = SUNSparseMatrix(n, n, static_cast<long>(cols.size()), CSR_MAT, ctx);
+    if (!A) throw SolverError("SUNSparseMatrix failed (out of memory?)");
+    LS = SUNLinSol_KLU(tmpl, A, ctx);
+    if (!LS) {
+      SUNMatDestroy(A);
+      A = nullptr;
+      throw SolverError("SUNLinSol_KLU failed");
+    }
+    // AMD ordering: 2-3 times faster than the default COLAMD on the coupled (w, g) Jacobian.
+    if (SUNLinSol_KLUSetOrdering(LS, 0) != 0) throw SolverError("SUNLinSol_KLUSetOrdering failed");
+    return;
+  }
   banded = true;
   A = SUNBandMatrix(sys.size(), mu, ml, ctx);
   if (!A) throw SolverError("SUNBandMatrix failed");
@@ -56,10 +76,45 @@ class BandSink final : public JacobianSink {
 };
 }  // namespace
 
+namespace {
+// Adds into a CSR matrix of fixed pattern (binary search within the row).
+class CsrSink final : public JacobianSink {
+ public:
+  CsrSink(SUNMatrix A) : ptr_(SM_INDEXPTRS_S(A)), idx_(SM_INDEXVALS_S(A)), data_(SM_DATA_S(A)) {}
+  void add(long row, long col, double value) override {
+    const sunindextype* b = idx_ + ptr_[row];
+    const sunindextype* e = idx_ + ptr_[row + 1];
+    const sunindextype* p = std::lower_bound(b, e, static_cast<sunindextype>(col));
+    if (p == e || *p != col) throw std::logic_error("Jacobian entry outside the sparsity pattern");
+    data_[p - idx_] += value;
+  }
+
+ private:
+  const sunindextype* ptr_;
+  const sunindextype* idx_;
+  double* data_;
+};
+}  // namespace
+
 int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp,
-                  SUNMatrix A) {
-  SUNMatZero(A);
-  BandSink sink(A);
+                  SUNMatrix A, const LinearAlgebra* la) {
+  if (SUNMatGetID(A) == SUNMATRIX_BAND) {
+    SUNMatZero(A);
+    BandSink sink(A);
+    return sys.jacobian(t, cj, y, yp, sink);
+  }
+  // SUNDIALS zeroes the whole sparse matrix, index arrays included, before calling us: restore
+  // the fixed pattern every time (explicit zeros kept, so the symbolic factorisation stays valid).
+  std::vector<long> row_ptr_local, cols_local;
+  const std::vector<long>* rp = la ? &la->row_ptr : &row_ptr_local;
+  const std::vector<long>* cl = la ? &la->cols : &cols_local;
+  if (!la) sys.sparsity(row_ptr_local, cols_local);
+  sunindextype* ptr = SM_INDEXPTRS_S(A);
+  sunindextype* idx = SM_INDEXVALS_S(A);
+  std::copy(rp->begin(), rp->end(), ptr);
+  std::copy(cl->begin(), cl->end(), idx);
+  std::fill(SM_DATA_S(A), SM_DATA_S(A) + cl->size(), 0.0);
+  CsrSink sink(A);
   return sys.jacobian(t, cj, y, yp, sink);
 }
 

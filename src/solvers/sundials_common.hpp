@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "ngf/model/dae_system.hpp"
 
@@ -31,11 +32,13 @@ struct Vector {
   double* data() { return N_VGetArrayPointer(v); }
 };
 
-// Matrix and linear solver chosen by the system: band when it is banded (1D), else KLU.
+// Matrix and linear solver chosen by the system: band when it is banded (1D), else a CSR
+// sparse matrix of the system's fixed pattern and KLU with AMD ordering.
 struct LinearAlgebra {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   bool banded = true;
+  std::vector<long> row_ptr, cols;  // the fixed pattern (sparse case), restored before each fill
   LinearAlgebra(const DaeSystem& sys, N_Vector tmpl, SUNContext ctx);
   ~LinearAlgebra();
   LinearAlgebra(const LinearAlgebra&) = delete;
@@ -44,7 +47,7 @@ struct LinearAlgebra {
 
 // Fills a SUNDIALS matrix from the system's Jacobian (zeroing it first).
 int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp,
-                  SUNMatrix A);
+                  SUNMatrix A, const LinearAlgebra* la = nullptr);
 
 // Throws SolverError if a SUNDIALS set-up call failed.
 void check_flag(int flag, const char* call);

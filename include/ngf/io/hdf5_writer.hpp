@@ -13,14 +13,17 @@ struct ResultData {
   std::map<std::string, std::string> string_attrs;  // ngf_version, scene, form, mode, geometry, ...
   std::map<std::string, double> double_attrs;       // w_wall, mu_s, ...
   std::map<std::string, long> int_attrs;            // converged, ...
-  // /grid
+  // /grid: 1D centres and faces (written when non-empty), and further grid datasets (2D axes)
   std::vector<double> centres, faces;
+  // shape of one field (e.g. {nz, nr}, slowest first); empty: 1D, one value per cell
+  std::vector<std::size_t> field_shape;
   // /fields/<name> with unit; written in the order given
   struct Field {
     std::string name, unit;
     std::vector<double> values;
   };
   std::vector<Field> fields;
+  std::vector<Field> grid;   // /grid/<name>, 1D datasets
   std::vector<Field> local;  // /local/<name>; empty: group not written
   // /series (transient runs): times, scalar series, field snapshots (row-major nt x n)
   std::vector<double> times;

@@ -9,17 +9,19 @@ namespace ngf {
 enum class Geometry { planar, axisymmetric };
 
 // Where a stretched axis puts its small cells.
-enum class Cluster { none, low, high, both };
+enum class Cluster { none, low, high, both, interior };
 
 struct AxisSpec {
   double lo = 0.0;           // (m)
   double hi = 1.0;           // (m)
   int n = 100;               // number of cells
   Cluster cluster = Cluster::none;
-  double beta = 0.0;         // tanh stretching strength (0: uniform)
+  double beta = 0.0;         // stretching strength (0: uniform)
+  double center = 0.0;       // Cluster::interior: the point where cells are smallest (m)
 };
 
-// A 1D axis of n cells. Faces come from a smooth tanh map of a uniform parameter, so the
+// A 1D axis of n cells. Faces come from a smooth map of a uniform parameter (tanh towards the
+// ends, sinh about an interior point), so the
 // ratio of neighbouring cell sizes is 1 + O(h) and the finite-volume scheme stays second order;
 // centres are the midpoints of their faces.
 class Axis {

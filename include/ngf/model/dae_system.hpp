@@ -2,6 +2,7 @@
 // analytic Jacobian dF/dy + cj dF/dy', shared by IDA (transient) and KINSOL (steady, y' = 0).
 #pragma once
 #include <cstddef>
+#include <vector>
 
 namespace ngf {
 
@@ -24,6 +25,12 @@ class DaeSystem {
   virtual int residual(double t, const double* y, const double* yp, double* F) const = 0;
   virtual int jacobian(double t, double cj, const double* y, const double* yp,
                        JacobianSink& J) const = 0;
+  // Sparsity of the Jacobian for a non-banded system, as compressed rows (row_ptr of size n + 1,
+  // sorted column indices per row). Every entry the Jacobian adds must lie in the pattern.
+  virtual void sparsity(std::vector<long>& row_ptr, std::vector<long>& cols) const {
+    row_ptr.clear();
+    cols.clear();
+  }
   // 1 for differential unknowns, 0 for algebraic ones.
   virtual void differential_ids(double* id) const = 0;
   // Typical magnitudes of the unknowns and of the residual entries (for tolerances and scaling).

@@ -55,5 +55,15 @@ double homogeneous_rate(const Material& m, double mu, double P, double g);
 // With u = g^-alpha the equation is linear: u' = -alpha ((mu - mu_s) u - k)/t0, k = b (s mu)^alpha.
 double homogeneous_transient(const Material& m, double mu, double P, double g0, double t);
 
+// Local part of the fluidity equation written as a relative rate (the row divided by g, without
+// the Laplacian and time terms), with its derivatives wrt mu and I:
+//   dynamic: mu_s - mu + b I^alpha
+//   reduced: (mu_s - mu) at or below yield, alpha (mu - mu_s)(1 - I_loc(mu)/I) above
+// (I_loc/I = g_loc/g). Both vanish on the local solution I = I_loc(mu).
+struct LocalTerm {
+  double value, d_mu, d_I;
+};
+LocalTerm fluidity_local_term(const Material& m, bool reduced, double mu, double I);
+
 }  // namespace rheology
 }  // namespace ngf

@@ -22,6 +22,9 @@ struct SceneSetup {
   std::vector<double> probes; // probe positions (m)
 };
 
+// The material of a case (preset filled in, values validated; "auto" keys resolved in the case).
+Material scene_material(Case& c);
+
 // Builds the scene and records computed "auto" values in the case (for the resolved case).
 SceneSetup build_scene(Case& c);
 
