@@ -10,6 +10,7 @@
 #include "ngf/errors.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 #include "ngf/version.hpp"
+#include "ngf/io/xdmf.hpp"
 #include "run_common.hpp"
 
 namespace ngf {
@@ -69,6 +70,7 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
 }  // namespace
 
 RunOutput run_case(Case& c) {
+  if (c.scene() == "split_bottom") return run_split_bottom(c);
   const auto t_start = std::chrono::steady_clock::now();
   SceneSetup scene = build_scene(c);
   AntiPlaneModel model(scene.spec);
@@ -297,6 +299,18 @@ RunOutput run_and_write(Case& c, const std::string& dir) {
     const std::string base = (std::filesystem::path(dir) / c.name()).string();
     write_text_atomic(base + ".resolved.toml", c.resolved_toml());
     write_hdf5(base + ".h5", out.data);
+    if (!out.data.field_shape.empty()) {  // 2D: an XDMF file beside it for ParaView
+      XdmfGrid2D x;
+      x.h5_file = c.name() + ".h5";
+      for (const auto& f : out.data.grid) {
+        if (f.name == "r_faces") x.x_faces = f.values;
+        if (f.name == "z_faces") x.y_faces = f.values;
+      }
+      for (const auto& f : out.data.fields) x.cell_fields.push_back("/fields/" + f.name);
+      for (const auto& f : out.data.series_fields) x.series_fields.push_back("/series/" + f.name);
+      if (!x.series_fields.empty()) x.times = out.data.times;
+      write_xdmf(base + ".xdmf", x);
+    }
     write_text_atomic((std::filesystem::path(dir) / "summary.json").string(), out.summary.dump(2) + "\n");
   } catch (const std::exception& e) {
     throw InputError(fmt::format("cannot write the results to '{}': {}", dir, e.what()));

@@ -21,8 +21,10 @@ struct RunOutput {
   std::string state;         // steady | transient | arrested
 };
 
-// Runs a case. Throws InputError / SolverError.
+// Runs a case (any scene). Throws InputError / SolverError.
 RunOutput run_case(Case& c);
+// The split-bottom cell (called by run_case).
+RunOutput run_split_bottom(Case& c);
 
 // Runs a case and writes DIR/<name>.h5, DIR/summary.json, DIR/<name>.resolved.toml.
 RunOutput run_and_write(Case& c, const std::string& dir);
