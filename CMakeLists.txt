@@ -50,6 +50,7 @@ add_library(ngf_core STATIC
   src/io/xdmf.cpp
   src/sim/diagnostics.cpp
   src/sim/runner.cpp
+  src/sim/series.cpp
   src/sim/split_bottom_run.cpp
   src/sim/run_common.cpp
   src/sim/bench.cpp

@@ -12,7 +12,8 @@
 //   - success: `ngf run` of small annular / planar_shear / chute cases (summary text, the three
 //     files, summary.json contents) and the round trip of the resolved case; the built-in default
 //     case; `ngf describe` (prints, writes nothing); `ngf --help`;
-//   - every shipped case file NGF_SOURCE_DIR/cases/*.toml runs with --set grid.n=60.
+//   - every shipped case file NGF_SOURCE_DIR/cases/*.toml runs on a shrunk grid (1D: grid.n = 60;
+//     split-bottom: 32 x 16); a series case writes its table and one result per member.
 // Each test works in its own directory under the system temp directory; the directory is kept
 // when the test fails, so that the captured stdout/stderr and outputs can be inspected.
 #include <gtest/gtest.h>
@@ -431,11 +432,20 @@ TEST_F(Cli, ShippedCasesRun) {
   for (const auto& c : cases) {
     SCOPED_TRACE(c.string());
     const fs::path out = root / ("shipped_" + c.stem().string());
-    const Result r = ngf({"run", c.string(), "--set", "grid.n=60", "--out", out.string()});
+    const std::string text = read_text(c);
+    const bool two_d = contains(text, "split_bottom");
+    const bool series = contains(text, "[series]") && !contains(text, "key = \"\"");
+    std::vector<std::string> args{"run", c.string(), "--out", out.string()};
+    for (const char* s : two_d ? std::vector<const char*>{"grid.nr=32", "grid.nz=16"} : std::vector<const char*>{"grid.n=60"}) {
+      args.push_back("--set");
+      args.push_back(s);
+    }
+    const Result r = ngf(args);
     EXPECT_EQ(r.code, 0) << "shipped case " << c.filename() << " failed" << context(r);
     if (r.code == 0) {
-      EXPECT_TRUE(fs::is_regular_file(out / "summary.json")) << listing(out);
+      EXPECT_TRUE(fs::is_regular_file(out / (series ? "series.csv" : "summary.json"))) << listing(out);
       EXPECT_FALSE(fs::exists(out / "error.json")) << listing(out);
+      if (two_d && !series) EXPECT_TRUE(fs::is_regular_file(out / (c.stem().string() + ".xdmf"))) << listing(out);
     }
   }
   EXPECT_TRUE(fs::is_empty(work)) << listing(work);

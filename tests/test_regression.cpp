@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fmt/core.h>
 #include <fstream>
 
 #include "ngf/config/case.hpp"
@@ -19,14 +20,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<std::string> shrink = {"grid.n=60"};
+const std::vector<std::string> shrink_1d = {"grid.n=60"};
+const std::vector<std::string> shrink_2d = {"grid.nr=32", "grid.nz=16"};
 
-// The scalars compared: flat name -> value.
+// The scalars compared: flat name -> value (numbers only; a null, e.g. no dome crossing, is
+// recorded as the string "null" elsewhere and compared as such).
 std::map<std::string, double> scalars(const nlohmann::json& s) {
   std::map<std::string, double> out;
-  for (const char* k : {"wall_stress_ratio", "wall_shear_stress_Pa", "flow_rate_m2_per_s", "max_g_per_s", "w_wall"})
-    out[k] = s[k].get<double>();
-  if (s.contains("torque_per_height_N")) out["torque_per_height_N"] = s["torque_per_height_N"].get<double>();
+  for (const char* k : {"wall_stress_ratio", "wall_shear_stress_Pa", "flow_rate_m2_per_s", "max_g_per_s", "w_wall",
+                        "torque_per_height_N", "torque_drive_Nm", "torque_still_Nm"})
+    if (s.contains(k)) out[k] = s[k].get<double>();
+  for (const char* group : {"band_fit", "dome_height_m"})
+    if (s.contains(group))
+      for (auto it = s[group].begin(); it != s[group].end(); ++it)
+        if (it.value().is_number()) out[std::string(group) + "." + it.key()] = it.value().get<double>();
   for (std::size_t i = 0; i < s["probes"].size(); ++i)
     for (const char* k : {"w_norm", "g_per_s", "mu"})
       out["probe" + std::to_string(i) + "." + k] = s["probes"][i][k].get<double>();
@@ -47,8 +54,24 @@ TEST(Regression, ShippedCasesMatchBlessedReferences) {
   const bool bless = std::getenv("NGF_BLESS") != nullptr;
   const auto cases = shipped_cases();
   ASSERT_FALSE(cases.empty()) << "no cases/*.toml found (run from the source tree)";
+  std::vector<std::pair<fs::path, Case>> members;  // series cases contribute every member
   for (const auto& path : cases) {
+    const Case probe = Case::load_file(path.string());
+    const auto& shrink = probe.scene() == "split_bottom" ? shrink_2d : shrink_1d;
     Case c = Case::load_file(path.string(), shrink);
+    if (c.str("series.key").empty()) {
+      members.emplace_back(path, c);
+      continue;
+    }
+    for (double v : c.list("series.values")) {
+      const std::string name = c.name() + "_" + fmt::format("{}", v);
+      members.emplace_back(path, c.with(c.str("series.key") + "=" + fmt::format("{}", v))
+                                     .with("case.name=\"" + name + "\"")
+                                     .with("series.key=\"\""));
+    }
+  }
+  for (auto& [path, c] : members) {
+    const auto& shrink = c.scene() == "split_bottom" ? shrink_2d : shrink_1d;
     const RunOutput r = run_case(c);
     ASSERT_TRUE(r.converged) << path;
     const auto got = scalars(r.summary);

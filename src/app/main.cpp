@@ -14,6 +14,7 @@
 #include "ngf/scenes/scene.hpp"
 #include "ngf/sim/bench.hpp"
 #include "ngf/sim/runner.hpp"
+#include "ngf/sim/series.hpp"
 #include "ngf/version.hpp"
 
 namespace {
@@ -117,6 +118,17 @@ int main(int argc, char** argv) {
     dir = !out_dir.empty() ? out_dir : !c.str("output.dir").empty() ? c.str("output.dir") : "out/" + c.name();
     std::error_code ec;
     std::filesystem::remove(std::filesystem::path(dir) / "error.json", ec);  // a stale failure record
+    if (ngf::is_series(c)) {
+      std::cout << fmt::format("ngf {}: series '{}' over {} ({} members)\n", ngf::version, c.name(), c.str("series.key"),
+                               c.list("series.values").size());
+      const int failed = ngf::run_series(c, dir);
+      std::cout << fmt::format("  table: {}/series.csv, {}/series.json\n", dir, dir);
+      if (failed > 0) {
+        std::cerr << "ngf: solver error: " << failed << " member(s) of the series failed (see series.json)\n";
+        return ngf::exit_solver_error;
+      }
+      return 0;
+    }
     ngf::RunOutput r = ngf::run_and_write(c, dir);
     std::cout << ngf::summary_text(r.summary);
     std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", dir, name, dir);

@@ -135,6 +135,10 @@ std::vector<KeyInfo> make_schema() {
       {"output.fields", KeyType::list, std::vector<double>{}, "", "(reserved)", {}, {}, {}},
       {"output.local_solution", KeyType::boolean, false, "", "also write the local (A = 0) solution of the scene", {}, {}, {}},
       {"output.snapshots", KeyType::boolean, true, "", "write field snapshots of transient runs at the output times", {}, {}, {}},
+      {"series.key", KeyType::string, std::string(""), "",
+       "a case key to sweep (e.g. geometry.H or pressure.P_top); empty: a single run", {}, {}, {}},
+      {"series.values", KeyType::list, std::vector<double>{}, "",
+       "values of series.key, one run each (in parallel on the available cores), in the key's unit", {}, {}, {}},
   };
   // output.fields is reserved and not exposed.
   s.erase(std::remove_if(s.begin(), s.end(), [](const KeyInfo& k) { return k.key == "output.fields"; }), s.end());
@@ -280,6 +284,7 @@ void Case::apply_override(const std::string& kv) {
   }
   values_[key] = convert(*k, *t.get("v"));
   user_set_.insert(key);
+  if (key == "case.name" && !std::get<std::string>(values_[key]).empty()) name_ = std::get<std::string>(values_[key]);
 }
 
 void Case::finish() {

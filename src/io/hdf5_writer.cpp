@@ -4,6 +4,8 @@
 
 #include <hdf5.h>
 
+#include <mutex>
+
 #include <algorithm>
 #include <cstddef>
 #include <filesystem>
@@ -324,6 +326,9 @@ void rename_into_place(const std::string& from, const std::string& to) {
 }  // namespace
 
 void write_hdf5(const std::string& path, const ResultData& data) {
+  // Debian's serial HDF5 is not thread-safe; series members write from several threads.
+  static std::mutex hdf5_mutex;
+  const std::lock_guard<std::mutex> lock(hdf5_mutex);
   validate(path, data);
   const std::string partial = path + ".partial";
   SilenceHdf5Errors silence;

@@ -1,0 +1,18 @@
+// Series runs: a case whose [series] section names a key and a list of values runs once per
+// value (members in parallel on the available cores), each into DIR/<member>/, and writes a table
+// of the members' summaries (DIR/series.csv, DIR/series.json).
+#pragma once
+#include <string>
+
+#include "ngf/config/case.hpp"
+
+namespace ngf {
+
+// True if the case declares a series.
+bool is_series(const Case& c);
+
+// Runs every member; returns the number of members that failed (their errors are in the table).
+// `threads` <= 0: one per hardware thread.
+int run_series(const Case& base, const std::string& dir, int threads = 0);
+
+}  // namespace ngf

@@ -1,0 +1,137 @@
+// Series runs (see include/ngf/sim/series.hpp).
+#include "ngf/sim/series.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fmt/core.h>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "ngf/errors.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/sim/runner.hpp"
+
+namespace ngf {
+
+bool is_series(const Case& c) { return !c.str("series.key").empty(); }
+
+namespace {
+
+struct Member {
+  std::string name, value_text;
+  double value = 0.0;
+  nlohmann::json summary;
+  std::string error;
+};
+
+std::string value_tag(double v) {
+  std::string s = fmt::format("{}", v);
+  for (char& ch : s)
+    if (ch == '-') ch = 'm';
+  return s;
+}
+
+}  // namespace
+
+int run_series(const Case& base, const std::string& dir, int threads) {
+  const std::string key = base.str("series.key");
+  const std::vector<double>& values = base.list("series.values");
+  if (key.rfind("series.", 0) == 0 || key.rfind("case.", 0) == 0)
+    throw InputError("series.key = \"" + key + "\": a series cannot sweep case.* or series.* keys");
+  if (values.empty()) throw InputError("series.key is set but series.values is empty");
+  const std::string short_key = key.substr(key.find('.') + 1);
+  std::vector<Member> members(values.size());
+  std::vector<Case> cases;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    Member& m = members[k];
+    m.value = values[k];
+    m.value_text = fmt::format("{}", values[k]);
+    m.name = fmt::format("{}_{}{}", base.name(), short_key, value_tag(values[k]));
+    // the member is the base case with the key set, named after the value, without the series
+    Case c = base.with(key + "=" + m.value_text).with("case.name=\"" + m.name + "\"").with("series.key=\"\"");
+    cases.push_back(c);
+  }
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min<int>(threads, static_cast<int>(members.size()));
+  std::atomic<std::size_t> next{0};
+  std::mutex print;
+  auto worker = [&]() {
+    for (;;) {
+      const std::size_t k = next++;
+      if (k >= members.size()) return;
+      Member& m = members[k];
+      try {
+        Case c = cases[k];
+        const RunOutput r = run_and_write(c, (std::filesystem::path(dir) / m.name).string());
+        m.summary = r.summary;
+      } catch (const std::exception& e) {
+        m.error = e.what();
+      }
+      std::lock_guard<std::mutex> lock(print);
+      std::cout << fmt::format("  {:<40} {}\n", m.name, m.error.empty() ? fmt::format("{} ({:.2f} s)", m.summary["state"].get<std::string>(),
+                                                                                         m.summary["solve_wall_time_s"].get<double>())
+                                                                          : "FAILED: " + m.error);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+
+  // table: the key's value and the scalar entries of each summary (band fit and dome flattened)
+  nlohmann::ordered_json table = nlohmann::ordered_json::array();
+  std::vector<std::string> cols;
+  auto flatten = [](const nlohmann::json& s) {
+    std::vector<std::pair<std::string, nlohmann::json>> out;
+    for (auto it = s.begin(); it != s.end(); ++it) {
+      if (it.value().is_number() || it.value().is_boolean() || it.value().is_string()) out.emplace_back(it.key(), it.value());
+      if (it.value().is_object() && it.key() == "band_fit")
+        for (auto jt = it.value().begin(); jt != it.value().end(); ++jt)
+          out.emplace_back(jt.key() == "rms" || jt.key() == "ok" ? "fit_" + jt.key() : jt.key(), jt.value());
+      if (it.value().is_object() && it.key() == "dome_height_m")
+        for (auto jt = it.value().begin(); jt != it.value().end(); ++jt) out.emplace_back("dome_" + jt.key() + "_m", jt.value());
+    }
+    return out;
+  };
+  int failed = 0;
+  for (const Member& m : members) {
+    nlohmann::ordered_json row;
+    row["member"] = m.name;
+    row[key] = m.value;
+    if (!m.error.empty()) {
+      row["error"] = m.error;
+      ++failed;
+    } else {
+      for (const auto& [k, v] : flatten(m.summary)) row[k] = v;
+    }
+    for (auto it = row.begin(); it != row.end(); ++it)
+      if (std::find(cols.begin(), cols.end(), it.key()) == cols.end()) cols.push_back(it.key());
+    table.push_back(row);
+  }
+  std::string csv;
+  for (std::size_t k = 0; k < cols.size(); ++k) csv += (k ? "," : "") + cols[k];
+  csv += "\n";
+  for (const auto& row : table) {
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+      if (k) csv += ",";
+      if (!row.contains(cols[k]) || row[cols[k]].is_null()) continue;
+      const auto& v = row[cols[k]];
+      if (v.is_string()) {
+        std::string t = v.get<std::string>();
+        std::replace(t.begin(), t.end(), '"', '\'');
+        csv += "\"" + t + "\"";
+      } else {
+        csv += v.dump();
+      }
+    }
+    csv += "\n";
+  }
+  std::filesystem::create_directories(dir);
+  write_text_atomic((std::filesystem::path(dir) / "series.csv").string(), csv);
+  write_text_atomic((std::filesystem::path(dir) / "series.json").string(),
+                    nlohmann::ordered_json({{"case", base.name()}, {"key", key}, {"members", table}}).dump(2) + "\n");
+  return failed;
+}
+
+}  // namespace ngf
