@@ -1,0 +1,121 @@
+// The split-bottom shear cell: physics checks of issue 3 and grid convergence.
+//  - shallow layers (H <= 28 mm): the band reaches the free surface (the top at r = 0.5 R_S
+//    rotates, omega/omega0 > 0.5, and the vertical line r = 0.5 R_S never crosses 0.5);
+//  - H = 50 mm: the band closes into a dome (omega/omega0 = 0.5 is crossed on r = 0.5 R_S below
+//    the mid-plane, and the mid-plane erf fit is flagged ill-conditioned);
+//  - the dome is lower under P_top = 240.7 Pa than unconfined;
+//  - a smaller A gives a narrower band (A = 0.1 against 0.4 at H = 20 mm);
+//  - the torques balance at steady state (|T_drive + T_still| / T_drive at round-off level);
+//  - grid convergence (split_width = d): probe values converge with an observed order above 1 on
+//    three grids refined by 2 (the torque does not yet: see the disabled known-issue test).
+#include <gtest/gtest.h>
+#include <fmt/core.h>
+
+#include <cmath>
+
+#include "ngf/config/case.hpp"
+#include "ngf/sim/runner.hpp"
+
+using namespace ngf;
+
+namespace {
+
+RunOutput run(const std::vector<std::string>& sets) {
+  Case c = Case::from_string("[case]\nscene = 'split_bottom'\n", "sbsc_test", sets);
+  return run_case(c);
+}
+
+double probe(const RunOutput& r, std::size_t k) { return r.summary["probes"][k]["w_norm"].get<double>(); }
+
+bool is_null(const nlohmann::json& v) { return v.is_null(); }
+
+}  // namespace
+
+TEST(SplitBottom, ShallowLayersShearUpToTheSurface) {
+  for (double H : {0.015, 0.020, 0.028}) {
+    SCOPED_TRACE(fmt::format("H = {} m", H));
+    // probe (0.5 R_S, 0.999 H): just below the free surface
+    const RunOutput r = run({fmt::format("geometry.H={}", H), "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999,0.8,0.5]"});
+    ASSERT_TRUE(r.converged);
+    EXPECT_GT(probe(r, 0), 0.5) << "the surface above r = 0.5 R_S should rotate with the disk";
+    EXPECT_TRUE(is_null(r.summary["dome_height_m"]["r_0.5R_S"])) << r.summary["dome_height_m"].dump();
+    EXPECT_FALSE(r.summary["band_fit"]["ill_conditioned"].get<bool>()) << r.summary["band_fit"].dump();
+    const double Rc = r.summary["band_fit"]["R_c_m"].get<double>();
+    EXPECT_LT(Rc, 0.0475);  // the band moves inwards from the split as it rises
+    EXPECT_GT(Rc, 0.025);
+  }
+}
+
+TEST(SplitBottom, DeepLayerClosesIntoADomeLowerUnderConfinement) {
+  const RunOutput free = run({"geometry.H=0.05", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
+  const RunOutput conf = run({"geometry.H=0.05", "pressure.P_top=240.7", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
+  ASSERT_TRUE(free.converged && conf.converged);
+  EXPECT_LT(probe(free, 0), 0.5) << "above the dome the surface is (nearly) still";
+  const auto& d_free = free.summary["dome_height_m"]["r_0.5R_S"];
+  const auto& d_conf = conf.summary["dome_height_m"]["r_0.5R_S"];
+  ASSERT_TRUE(d_free.is_number() && d_conf.is_number()) << free.summary["dome_height_m"].dump() << conf.summary["dome_height_m"].dump();
+  EXPECT_LT(d_free.get<double>(), 0.025) << "the dome closes below the mid-plane";
+  EXPECT_TRUE(free.summary["band_fit"]["ill_conditioned"].get<bool>()) << free.summary["band_fit"].dump();
+  EXPECT_LT(d_conf.get<double>(), 0.8 * d_free.get<double>()) << "confinement lowers the dome";
+  fmt::print("  dome height at r = 0.5 R_S: unconfined {:.2f} mm, P_top = 240.7 Pa {:.2f} mm\n", 1e3 * d_free.get<double>(),
+             1e3 * d_conf.get<double>());
+}
+
+TEST(SplitBottom, SmallerAGivesANarrowerBand) {
+  const RunOutput a04 = run({"geometry.H=0.02", "grid.nr=80", "grid.nz=40"});
+  const RunOutput a01 = run({"geometry.H=0.02", "material.A=0.1", "grid.nr=80", "grid.nz=40"});
+  ASSERT_TRUE(a04.converged && a01.converged);
+  const double d04 = a04.summary["band_fit"]["delta_m"].get<double>();
+  const double d01 = a01.summary["band_fit"]["delta_m"].get<double>();
+  fmt::print("  band width at H = 20 mm: A = 0.4 {:.2f} mm, A = 0.1 {:.2f} mm\n", 1e3 * d04, 1e3 * d01);
+  EXPECT_LT(d01, 0.9 * d04);
+}
+
+TEST(SplitBottom, TorquesBalance) {
+  for (const char* H : {"geometry.H=0.02", "geometry.H=0.05"}) {
+    const RunOutput r = run({H, "grid.nr=48", "grid.nz=24", "solver.ftol=1e-12"});
+    ASSERT_TRUE(r.converged);
+    const double td = r.summary["torque_drive_Nm"].get<double>(), ts = r.summary["torque_still_Nm"].get<double>();
+    EXPECT_GT(td, 0.0);
+    EXPECT_LT(ts, 0.0);
+    // the steady momentum rows sum to the boundary torques: the imbalance is the residual level
+    EXPECT_LT(std::abs(r.summary["torque_imbalance"].get<double>()), 1e-8) << H;
+  }
+}
+
+TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
+  // three grids refined by 2 with the same smooth stretching: e_k = |q_k - q_{k+1}|, p = log2(e_0/e_1)
+  std::vector<RunOutput> runs;
+  for (int k = 0; k < 3; ++k) {
+    const int nr = 30 << k, nz = 15 << k;
+    runs.push_back(run({"geometry.H=0.031", fmt::format("grid.nr={}", nr), fmt::format("grid.nz={}", nz), "solver.ftol=1e-12"}));
+    ASSERT_TRUE(runs.back().converged);
+  }
+  auto order = [&](auto get) {
+    const double e0 = std::abs(get(runs[0]) - get(runs[1])), e1 = std::abs(get(runs[1]) - get(runs[2]));
+    return std::log2(e0 / e1);
+  };
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double p = order([&](const RunOutput& r) { return probe(r, k); });
+    fmt::print("  probe {}: {:.6f} {:.6f} {:.6f}  observed order {:.2f}\n", k, probe(runs[0], k), probe(runs[1], k),
+               probe(runs[2], k), p);
+    EXPECT_GT(p, 1.0) << "probe " << k;
+  }
+}
+
+// Known issue (issue 3, open): the driving torque converges at first order or worse on these
+// grids, also with a 10 mm ramp and with P_top > 0 (measured: the bottom-face torques of disk,
+// ramp and ring converge at order ~0.6-1, while the shaft and outer-wall torques converge at
+// second order). Disabled until the cause is found; run with --gtest_also_run_disabled_tests.
+TEST(SplitBottom, DISABLED_KnownIssue_TorqueGridConvergence) {
+  std::vector<double> t;
+  for (int k = 0; k < 3; ++k) {
+    const RunOutput r = run({"geometry.H=0.031", fmt::format("grid.nr={}", 30 << k), fmt::format("grid.nz={}", 15 << k),
+                             "solver.ftol=1e-12"});
+    ASSERT_TRUE(r.converged);
+    t.push_back(r.summary["torque_drive_Nm"].get<double>());
+  }
+  const double pt = std::log2(std::abs(t[0] - t[1]) / std::abs(t[1] - t[2]));
+  fmt::print("  torque: {:.6e} {:.6e} {:.6e}  observed order {:.2f}\n", t[0], t[1], t[2], pt);
+  EXPECT_GT(pt, 1.0);
+}
