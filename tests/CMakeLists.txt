@@ -25,3 +25,5 @@ add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_
 set_tests_properties(layering PROPERTIES LABELS unit)
 ngf_test(test_band_fit unit)
 ngf_test(test_xdmf unit)
+ngf_test(test_model_2d convergence)
+ngf_test(test_split_bottom unit)
