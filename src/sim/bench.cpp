@@ -11,6 +11,7 @@
 #include "ngf/config/case.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
+#include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/runner.hpp"
 
 namespace ngf {
@@ -22,30 +23,46 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
     if (e.path().extension() == ".toml") cases.push_back(e.path());
   std::sort(cases.begin(), cases.end());
   std::string csv = "case,mode,n,min_wall_s,floor_s,ratio_to_floor,newton_iters,ida_steps\n";
-  std::cout << fmt::format("{:<22} {:<20} {:>5} {:>12} {:>12} {:>9} {:>7} {:>7}\n", "case", "mode", "n", "min time ms",
+  std::cout << fmt::format("{:<22} {:<20} {:>7} {:>12} {:>12} {:>9} {:>7} {:>7}\n", "case", "mode", "grid", "min time ms",
                            "floor ms", "x floor", "newton", "steps");
   for (const auto& path : cases) {
+    const Case probe = Case::load_file(path.string());
+    if (!probe.str("series.key").empty()) continue;  // series: benchmark their single-run counterpart
+    const bool two_d = probe.scene() == "split_bottom";
     for (const std::string mode : {"steady", "transient-to-steady"}) {
-      const std::vector<std::string> sets = {"case.mode=" + mode, "grid.n=" + std::to_string(n_cells)};
+      // 2D: the default 120 x 60 grid (n_cells does not apply)
+      const std::vector<std::string> sets = two_d ? std::vector<std::string>{"case.mode=" + mode}
+                                                  : std::vector<std::string>{"case.mode=" + mode, "grid.n=" + std::to_string(n_cells)};
       double best = INFINITY, floor = INFINITY;
-      long newton = 0, steps = 0;
+      long newton = 0, steps = 0, out_grid_nr = 0, out_grid_nz = 0;
       for (int r = 0; r < repeats; ++r) {
         Case c = Case::load_file(path.string(), sets);
         const RunOutput out = run_case(c);
         best = std::min(best, out.summary["solve_wall_time_s"].get<double>());
         newton = out.summary["stats"]["kinsol"]["newton_iters"].get<long>();
         steps = out.summary["stats"]["ida"]["steps"].get<long>();
+        if (two_d) {
+          out_grid_nr = out.summary["grid"]["nr"].get<long>();
+          out_grid_nz = out.summary["grid"]["nz"].get<long>();
+        }
         if (r == 0) {
           Case c2 = Case::load_file(path.string(), sets);
-          const SceneSetup scene = build_scene(c2);
-          const AntiPlaneModel model(scene.spec);
-          floor = time_factor_and_solve(model, out.y, 20);
+          if (two_d) {
+            const SplitBottomSetup scene = build_split_bottom(c2);
+            const AntiPlaneModel2D model(scene.spec);
+            floor = time_factor_and_solve(model, out.y, 5);
+          } else {
+            const SceneSetup scene = build_scene(c2);
+            const AntiPlaneModel model(scene.spec);
+            floor = time_factor_and_solve(model, out.y, 20);
+          }
         }
       }
       const std::string name = path.stem().string();
-      std::cout << fmt::format("{:<22} {:<20} {:>5} {:>12.3f} {:>12.4f} {:>9.1f} {:>7} {:>7}\n", name, mode, n_cells,
+      const std::string grid = two_d ? fmt::format("{}x{}", out_grid_nr, out_grid_nz) : std::to_string(n_cells);
+      std::cout << fmt::format("{:<22} {:<20} {:>7} {:>12.3f} {:>12.4f} {:>9.1f} {:>7} {:>7}\n", name, mode, grid,
                                1e3 * best, 1e3 * floor, best / floor, newton, steps);
-      csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.4g},{},{}\n", name, mode, n_cells, best, floor, best / floor, newton, steps);
+      csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.4g},{},{}\n", name, mode, grid, best, floor, best / floor, newton, steps);
     }
   }
   if (!csv_path.empty()) {

@@ -144,7 +144,11 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     a.steps += b.steps;
     a.wall_seconds += b.wall_seconds;
   };
-  KinsolResult direct = kinsol_solve(sys, y0, opt);
+  // The direct attempt gets a bounded number of iterations: from a usable guess exact Newton
+  // converges in far fewer, and a failing attempt should not cost more than the continuation.
+  KinsolOptions first = opt;
+  first.max_iters = std::min(opt.max_iters, 25);
+  KinsolResult direct = kinsol_solve(sys, y0, first);
   if (direct.converged) {
     if (path) *path = "newton";
     return direct;
@@ -153,7 +157,7 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   // a pseudo-time the system provides for this purpose).
   SolverStats total = direct.stats;
   std::vector<double> y = y0;
-  double dt = 1e-3 * time_scale;
+  double dt = 0.1 * time_scale;
   double r_old = steady_residual_norm(sys, y);
   const double r_start = r_old;
   int step = 0;
