@@ -30,8 +30,11 @@ std::map<std::string, double> scalars(const nlohmann::json& s) {
   for (const char* k : {"wall_stress_ratio", "wall_shear_stress_Pa", "flow_rate_m2_per_s", "max_g_per_s", "w_wall",
                         "torque_per_height_N", "torque_drive_Nm", "torque_still_Nm"})
     if (s.contains(k)) out[k] = s[k].get<double>();
+  // the parameters of an ill-conditioned erf fit (a dome below the mid-plane) are not physical and
+  // not reproducible: they are not compared
+  const bool fit_usable = s.contains("band_fit") && !s["band_fit"]["ill_conditioned"].get<bool>();
   for (const char* group : {"band_fit", "dome_height_m"})
-    if (s.contains(group))
+    if (s.contains(group) && (std::string(group) != "band_fit" || fit_usable))
       for (auto it = s[group].begin(); it != s[group].end(); ++it)
         if (it.value().is_number()) out[std::string(group) + "." + it.key()] = it.value().get<double>();
   for (std::size_t i = 0; i < s["probes"].size(); ++i)

@@ -14,6 +14,7 @@
 #include <cmath>
 
 #include "ngf/config/case.hpp"
+#include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/runner.hpp"
 
 using namespace ngf;
@@ -103,10 +104,12 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
   }
 }
 
-// Known issue (issue 3, open): the driving torque converges at first order or worse on these
-// grids, also with a 10 mm ramp and with P_top > 0 (measured: the bottom-face torques of disk,
-// ramp and ring converge at order ~0.6-1, while the shaft and outer-wall torques converge at
-// second order). Disabled until the cause is found; run with --gtest_also_run_disabled_tests.
+// Known issue (issue 3, open): with the linear ramp of model.md the bottom speed has kinks at
+// R_S +- w/2, where the wall shear stress is log-singular: the bottom torques converge at first
+// order at best (measured with w = 10 mm on uniform grids: order 0.8; with the C1 profile
+// geometry.split_profile = "smooth": 1.4 and 1.6, see SmoothRampTorqueConverges). With w = d the
+// torque is not yet in its asymptotic range up to 480 x 240 cells (it moves by ~1 % between
+// grids, not monotonically, for both profiles). Run with --gtest_also_run_disabled_tests.
 TEST(SplitBottom, DISABLED_KnownIssue_TorqueGridConvergence) {
   std::vector<double> t;
   for (int k = 0; k < 3; ++k) {
@@ -118,4 +121,47 @@ TEST(SplitBottom, DISABLED_KnownIssue_TorqueGridConvergence) {
   const double pt = std::log2(std::abs(t[0] - t[1]) / std::abs(t[1] - t[2]));
   fmt::print("  torque: {:.6e} {:.6e} {:.6e}  observed order {:.2f}\n", t[0], t[1], t[2], pt);
   EXPECT_GT(pt, 1.0);
+}
+
+// The bottom speed of a face is the mean of the profile over the face: faces tiling [a, b] give
+// the exact integral, for both profiles; the profile is omega0 inside, 0 outside, monotone.
+TEST(SplitBottom, BottomSpeedIsTheFaceMeanOfTheProfile) {
+  const double RS = 0.0475, w = 0.004, om = 0.02;
+  for (bool smooth : {false, true}) {
+    // exact integral over [R_S - w/2, R_S + w/2] is om w / 2 for both (the profiles are odd about R_S)
+    double sum = 0.0;
+    const int n = 37;
+    for (int k = 0; k < n; ++k) {
+      const double a = RS - 0.5 * w + w * k / n, b = RS - 0.5 * w + w * (k + 1) / n;
+      sum += bottom_speed(a, b, RS, w, om, smooth) * (b - a);
+    }
+    EXPECT_NEAR(sum, 0.5 * om * w, 1e-15) << "smooth = " << smooth;
+    EXPECT_DOUBLE_EQ(bottom_speed(0.01, 0.02, RS, w, om, smooth), om);
+    EXPECT_DOUBLE_EQ(bottom_speed(0.05, 0.06, RS, w, om, smooth), 0.0);
+    double prev = om;
+    for (int k = 0; k < 50; ++k) {
+      const double a = RS - w + 2 * w * k / 50.0, b = a + 2 * w / 50.0;
+      const double v = bottom_speed(a, b, RS, w, om, smooth);
+      EXPECT_LE(v, prev + 1e-18);
+      prev = v;
+    }
+  }
+  // the sharp split: a face straddling R_S gets the covered fraction
+  EXPECT_NEAR(bottom_speed(RS - 0.001, RS + 0.003, RS, 0.0, om), 0.25 * om, 1e-15);
+}
+
+// With the smooth (C1) fall of the bottom speed over a resolved width the torque converges at
+// better than first order (w = 10 mm, uniform grids 30 x 15 ... 120 x 60).
+TEST(SplitBottom, SmoothRampTorqueConverges) {
+  std::vector<double> t;
+  for (int k = 0; k < 3; ++k) {
+    const RunOutput r = run({"geometry.H=0.031", "geometry.split_width=0.01", "geometry.split_profile=\"smooth\"",
+                             "grid.r_beta=0", "grid.z_beta=0", fmt::format("grid.nr={}", 30 << k),
+                             fmt::format("grid.nz={}", 15 << k), "solver.ftol=1e-12"});
+    ASSERT_TRUE(r.converged);
+    t.push_back(r.summary["torque_drive_Nm"].get<double>());
+  }
+  const double pt = std::log2(std::abs(t[0] - t[1]) / std::abs(t[1] - t[2]));
+  fmt::print("  torque (smooth 10 mm ramp): {:.6e} {:.6e} {:.6e}  observed order {:.2f}\n", t[0], t[1], t[2], pt);
+  EXPECT_GT(pt, 1.2);
 }

@@ -62,6 +62,10 @@ std::vector<KeyInfo> make_schema() {
       {"geometry.split_width", KeyType::number_or_auto, std::string("auto"), "m",
        "the bottom speed falls linearly from omega0 to 0 over [R_S - w/2, R_S + w/2]; auto: one particle diameter d; "
        "0: the sharp split (stress singular there: velocities converge with the grid, the torque does not)", sbsc, {}, {}},
+      {"geometry.split_profile", KeyType::string, std::string("linear"), "",
+       "shape of the fall of the bottom speed over the split: linear (model.md) or smooth (3s^2 - 2s^3, C1: "
+       "no kinks, so the wall stress stays bounded and the torque converges at second order)", sbsc,
+       {"linear", "smooth"}, {}},
       {"drive.omega0", KeyType::number, 0.02, "rad/s", "angular speed of the disk and shaft", sbsc, {}, {}},
       {"geometry.theta_deg", KeyType::number, 11.0, "deg", "inclination of the base", chute, {}, {}},
 

@@ -16,16 +16,19 @@ void require(bool ok, const std::string& msg) {
 }
 }  // namespace
 
-double bottom_speed(double a, double b, double R_S, double w, double omega0) {
-  // integral of the profile from 0 to x
+double bottom_speed(double a, double b, double R_S, double w, double omega0, bool smooth) {
+  // integral of the profile from 0 to x; over the split the speed is omega0 (1 - S(s)),
+  // s = (r - R_S + w/2)/w, with S(s) = s (linear) or 3 s^2 - 2 s^3 (smooth: C1 at both ends)
   auto F = [&](double x) {
     if (w <= 0.0) return omega0 * std::min(x, R_S);
-    const double r1 = R_S - 0.5 * w, r2 = R_S + 0.5 * w;
-    if (x <= r1) return omega0 * x;
-    if (x >= r2) return omega0 * (r1 + 0.5 * w);
-    const double s = x - r1;
-    return omega0 * (r1 + s - 0.5 * s * s / w);
+    const double r1 = R_S - 0.5 * w;
+    const double s = std::clamp((x - r1) / w, 0.0, 1.0);
+    const double intS = smooth ? s * s * s - 0.5 * s * s * s * s : 0.5 * s * s;  // int_0^s S
+    return omega0 * (std::min(x, r1) + w * (s - intS));
   };
+  // exact on the plateaus (the difference quotient would be off by rounding)
+  if (b <= R_S - 0.5 * w && (w > 0.0 || b <= R_S)) return omega0;
+  if (a >= R_S + 0.5 * w) return 0.0;
   return (F(b) - F(a)) / (b - a);
 }
 
@@ -82,10 +85,12 @@ SplitBottomSetup build_split_bottom(Case& c) {
   s.w_xlo.assign(ay.n(), {VelocityBC::velocity, out.omega0});  // shaft
   s.w_xhi.assign(ay.n(), {VelocityBC::velocity, 0.0});         // outer wall
   s.w_yhi.assign(ax.n(), {VelocityBC::free, 0.0});             // free surface or frictionless plate
+  const std::string profile = c.str("geometry.split_profile");
+  const bool smooth = profile == "smooth";
   s.w_ylo.resize(ax.n());
   for (int i = 0; i < ax.n(); ++i)
     s.w_ylo[i] = {VelocityBC::velocity,
-                  bottom_speed(ax.faces()[i], ax.faces()[i + 1], out.R_S, out.split_width, out.omega0)};
+                  bottom_speed(ax.faces()[i], ax.faces()[i + 1], out.R_S, out.split_width, out.omega0, smooth)};
   s.g_xlo.assign(ay.n(), {});
   s.g_xhi.assign(ay.n(), {});
   s.g_ylo.assign(ax.n(), {});

@@ -23,8 +23,8 @@ struct SplitBottomSetup {
 // Builds the scene; records computed "auto" values in the case.
 SplitBottomSetup build_split_bottom(Case& c);
 
-// Mean of the bottom speed profile (omega0 inside, linear ramp over the split, 0 outside) over
-// [a, b]: the prescribed speed of a bottom face.
-double bottom_speed(double a, double b, double R_S, double width, double omega0);
+// Mean of the bottom speed profile (omega0 inside, a linear or smooth (C1) fall over the split,
+// 0 outside) over [a, b]: the prescribed speed of a bottom face.
+double bottom_speed(double a, double b, double R_S, double width, double omega0, bool smooth = false);
 
 }  // namespace ngf
