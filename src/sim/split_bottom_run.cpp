@@ -64,7 +64,7 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
   std::string coarse_path;
   SolverStats coarse_stats;
   const long nr = c.integer("grid.nr"), nz = c.integer("grid.nz");
-  if (c.flag("solver.sequencing") && nr >= 48 && nz >= 24) {
+  if (c.flag("solver.sequencing") && nr >= 32 && nz >= 16) {
     Case cc = c.with("grid.nr=" + std::to_string(nr / 2)).with("grid.nz=" + std::to_string(nz / 2));
     const SplitBottomSetup sc = build_split_bottom(cc);
     const AntiPlaneModel2D mc(sc.spec);
