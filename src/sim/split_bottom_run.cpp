@@ -58,8 +58,19 @@ std::vector<double> prolong(const AntiPlaneModel2D& coarse, const std::vector<do
 
 // Steady solve with grid sequencing: coarse grids of half the cells per direction while they
 // keep at least 24 x 12 cells.
+// omega/omega0 at the probe points of a state
+std::vector<double> probe_values(const SplitBottomSetup& s, const AntiPlaneModel2D& model, const std::vector<double>& y) {
+  std::vector<double> v(model.cells());
+  for (int c = 0; c < model.cells(); ++c) v[c] = y[AntiPlaneModel2D::iw(c)] / s.omega0;
+  std::vector<double> out;
+  for (std::size_t k = 0; k < s.probes.size(); k += 2)
+    out.push_back(bilinear(model.x_axis().centres(), model.y_axis().centres(), v, s.probes[k] * s.R_S,
+                           s.probes[k + 1] * s.H, false));
+  return out;
+}
+
 KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiPlaneModel2D& model,
-                       const KinsolOptions& kopt, std::string& path) {
+                       const KinsolOptions& kopt, std::string& path, std::vector<double>* coarse_probes = nullptr) {
   std::vector<double> y0 = setup.y0;
   std::string coarse_path;
   SolverStats coarse_stats;
@@ -70,6 +81,7 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
     const AntiPlaneModel2D mc(sc.spec);
     const KinsolResult rc = steady_2d(cc, sc, mc, kopt, coarse_path);
     coarse_stats = rc.stats;
+    if (coarse_probes) *coarse_probes = probe_values(sc, mc, rc.y);
     y0 = prolong(mc, rc.y, model);
   }
   std::string here;
@@ -150,6 +162,7 @@ RunOutput run_split_bottom(Case& c) {
   std::string path;
   SolverStats ida_stats, kin_stats;
   double t_final = 0.0;
+  std::vector<double> coarse_probe_values;  // from the previous sequencing level, for Richardson
   if (mode == "steady") {
     KinsolResult r;
     if (setup.spec.form == Form::reduced && c.str("solver.reduced_start") == "dynamic") {
@@ -162,7 +175,7 @@ RunOutput run_split_bottom(Case& c) {
       r.stats.newton_iters += rd.stats.newton_iters;
       path = fmt::format("dynamic form: {}; reduced form from it: {}", dyn_path, red_path);
     } else {
-      r = steady_2d(c, setup, model, kopt, path);
+      r = steady_2d(c, setup, model, kopt, path, &coarse_probe_values);
     }
     y = r.y;
     kin_stats = r.stats;
@@ -295,6 +308,17 @@ RunOutput run_split_bottom(Case& c) {
                       {"mu", bilinear(rc, zc, f.mu, r, z, false)}});
   }
   s["probes"] = probes;
+  // Richardson extrapolation of the probe values from the last two sequencing levels (grids
+  // refined by 2 with the same mapping, second order): q + (q - q_coarse)/3, and the size of the
+  // correction as an error estimate of the fine-grid value.
+  if (coarse_probe_values.size() == probes.size() && !coarse_probe_values.empty()) {
+    for (std::size_t k = 0; k < probes.size(); ++k) {
+      const double q = probes[k]["w_norm"].get<double>(), qc = coarse_probe_values[k];
+      probes[k]["w_norm_richardson"] = q + (q - qc) / 3.0;
+      probes[k]["w_norm_error_estimate"] = std::abs(q - qc) / 3.0;
+    }
+    s["probes"] = probes;
+  }
 
   data.string_attrs = {{"ngf_version", ngf::version}, {"scene", "split_bottom"}, {"form", c.str("case.form")},
                        {"mode", mode}, {"geometry", "axisymmetric"}, {"coordinate", "r,z"},
