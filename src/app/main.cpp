@@ -101,6 +101,11 @@ int main(int argc, char** argv) {
   bench->add_option("--csv", csv, "CSV output")->capture_default_str();
   bench->add_option("--repeats", repeats, "runs per case and mode (the minimum is reported)")->capture_default_str();
   bench->add_option("--n", bench_n, "cells")->capture_default_str();
+  bool bench_sbsc = false;
+  std::string sbsc_case = "cases/split_bottom.toml", sbsc_ref = "out/bench/sbsc_reference.json";
+  bench->add_flag("--sbsc", bench_sbsc, "accuracy per cost of the steady split-bottom solve (H = 50 mm) instead");
+  bench->add_option("--sbsc-case", sbsc_case, "split-bottom case for --sbsc")->capture_default_str();
+  bench->add_option("--sbsc-reference", sbsc_ref, "cached reference for --sbsc")->capture_default_str();
 
   try {
     app.parse(argc, argv);
@@ -112,6 +117,8 @@ int main(int argc, char** argv) {
   std::string dir = out_dir, name;
   try {
     if (*desc) return describe(case_path, sets, template_only);
+    if (*bench && bench_sbsc)
+      return ngf::run_bench_sbsc(sbsc_case, csv == "out/bench/bench_1d.csv" ? "out/bench/bench_sbsc.csv" : csv, sbsc_ref, repeats);
     if (*bench) return ngf::run_bench(cases_dir, csv, repeats, bench_n);
     ngf::Case c = load(case_path, sets);
     name = c.name();

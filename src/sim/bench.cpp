@@ -73,4 +73,71 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
   return 0;
 }
 
+
+int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, const std::string& reference_path,
+                   int repeats) {
+  namespace fs = std::filesystem;
+  auto run_grid = [&](int nr, int nz, std::vector<std::string> extra = {}) {
+    std::vector<std::string> sets = {"grid.nr=" + std::to_string(nr), "grid.nz=" + std::to_string(nz), "case.mode=\"steady\"",
+                                     "series.key=\"\""};
+    sets.insert(sets.end(), extra.begin(), extra.end());
+    Case c = Case::load_file(case_path, sets);
+    return std::make_pair(run_case(c), c);
+  };
+  // reference (cached)
+  nlohmann::json ref;
+  if (fs::exists(reference_path)) {
+    std::ifstream in(reference_path);
+    ref = nlohmann::json::parse(in);
+  }
+  if (!ref.contains("probes") || ref.value("case", "") != case_path) {
+    std::cout << "computing the reference on 320 x 160 and 480 x 240 cells (once; cached in " << reference_path << ")\n";
+    const auto [a, ca] = run_grid(320, 160, {"solver.ftol=1e-11"});
+    const auto [b, cb] = run_grid(480, 240, {"solver.ftol=1e-11"});
+    std::vector<double> q;
+    for (std::size_t k = 0; k < a.summary["probes"].size(); ++k) {
+      const double qa = a.summary["probes"][k]["w_norm"].get<double>(), qb = b.summary["probes"][k]["w_norm"].get<double>();
+      q.push_back(qb + (qb - qa) / (1.5 * 1.5 - 1.0));  // second order, grids in ratio 1.5
+    }
+    ref = {{"case", case_path}, {"probes", q}, {"grids", {"320x160", "480x240"}},
+           {"method", "Richardson extrapolation, order 2, grid ratio 1.5"}, {"ngf_version", a.summary["ngf_version"]}};
+    fs::create_directories(fs::path(reference_path).parent_path());
+    write_text_atomic(reference_path, ref.dump(2) + "\n");
+  }
+  const std::vector<double> qref = ref["probes"].get<std::vector<double>>();
+  std::string csv = "grid,min_wall_s,floor_s,ratio_to_floor,max_probe_error,max_probe_error_richardson\n";
+  std::cout << fmt::format("{:<9} {:>10} {:>10} {:>8} {:>12} {:>14}\n", "grid", "time ms", "floor ms", "x floor", "probe err",
+                           "Richardson err");
+  for (const auto [nr, nz] : std::vector<std::pair<int, int>>{{40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}}) {
+    double best = INFINITY, err = 0.0, err_r = NAN;
+    std::vector<double> y_final;
+    for (int r = 0; r < repeats; ++r) {
+      const auto [out, c] = run_grid(nr, nz);
+      best = std::min(best, out.summary["solve_wall_time_s"].get<double>());
+      err = 0.0;
+      err_r = out.summary["probes"][0].contains("w_norm_richardson") ? 0.0 : NAN;
+      for (std::size_t k = 0; k < qref.size(); ++k) {
+        const auto& p = out.summary["probes"][k];
+        err = std::max(err, std::abs(p["w_norm"].get<double>() - qref[k]));
+        if (p.contains("w_norm_richardson")) err_r = std::max(err_r, std::abs(p["w_norm_richardson"].get<double>() - qref[k]));
+      }
+      y_final = out.y;
+    }
+    Case c = Case::load_file(case_path, {"grid.nr=" + std::to_string(nr), "grid.nz=" + std::to_string(nz), "series.key=\"\""});
+    const SplitBottomSetup scene = build_split_bottom(c);
+    const AntiPlaneModel2D model(scene.spec);
+    const double floor = time_factor_and_solve(model, y_final, 5);
+    const std::string grid = fmt::format("{}x{}", nr, nz);
+    std::cout << fmt::format("{:<9} {:>10.1f} {:>10.2f} {:>8.1f} {:>12.2e} {:>14.2e}\n", grid, 1e3 * best, 1e3 * floor, best / floor,
+                             err, err_r);
+    csv += fmt::format("{},{:.6g},{:.6g},{:.4g},{:.4g},{:.4g}\n", grid, best, floor, best / floor, err, err_r);
+  }
+  if (!csv_path.empty()) {
+    fs::create_directories(fs::path(csv_path).parent_path());
+    write_text_atomic(csv_path, csv);
+    std::cout << "written: " << csv_path << "\n";
+  }
+  return 0;
+}
+
 }  // namespace ngf
