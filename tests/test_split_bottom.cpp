@@ -165,3 +165,36 @@ TEST(SplitBottom, SmoothRampTorqueConverges) {
   fmt::print("  torque (smooth 10 mm ramp): {:.6e} {:.6e} {:.6e}  observed order {:.2f}\n", t[0], t[1], t[2], pt);
   EXPECT_GT(pt, 1.2);
 }
+
+// Start-up from a seeded (uniform, small) fluidity: IDA to the detected steady state, KINSOL
+// polish; the series carry torques and band parameters, the start-up torque overshoot relaxes, and the
+// polished state is the direct steady solution (same probes and torque to solver tolerance).
+TEST(SplitBottom, StartUpReachesTheDirectSteadyState) {
+  const std::vector<std::string> grid = {"geometry.H=0.02", "grid.nr=30", "grid.nz=15", "solver.ftol=1e-11"};
+  std::vector<std::string> t = grid;
+  t.push_back("case.mode=\"transient-to-steady\"");
+  const RunOutput tr = run(t);
+  const RunOutput st = run(grid);
+  ASSERT_EQ(tr.state, "steady");
+  ASSERT_TRUE(tr.converged && st.converged);
+  const auto& times = tr.data.times;
+  ASSERT_GT(times.size(), 5u);
+  auto series = [&](const std::string& name) -> const std::vector<double>& {
+    for (const auto& f : tr.data.series_scalars)
+      if (f.name == name) return f.values;
+    ADD_FAILURE() << "no series " << name;
+    static const std::vector<double> none;
+    return none;
+  };
+  const auto& torque = series("torque_drive");
+  ASSERT_EQ(torque.size(), times.size());
+  // velocity-driven start from a small fluidity: the nearly rigid material first carries a large
+  // stress (P/g is large), which relaxes as g grows: the torque overshoots and falls
+  EXPECT_GT(torque.front(), 10.0 * torque.back());
+  EXPECT_EQ(series("R_c").size(), times.size());
+  EXPECT_GT(series("R_c").back(), 0.0);
+  for (std::size_t k = 0; k < 4; ++k)
+    EXPECT_NEAR(probe(tr, k), probe(st, k), 1e-7) << "probe " << k;
+  const double a = tr.summary["torque_drive_Nm"].get<double>(), b = st.summary["torque_drive_Nm"].get<double>();
+  EXPECT_NEAR(a / b, 1.0, 1e-7);
+}
