@@ -485,3 +485,18 @@ TEST_F(Cli, TransientBelowOnsetReportsArrest) {
   EXPECT_EQ(s2["state"], "steady");
   EXPECT_GT(s2["max_g_per_s"].get<double>(), 1e-6);
 }
+
+// `ngf describe` works for every shipped case (1D, 2D, series) and writes nothing.
+TEST_F(Cli, DescribeEveryShippedCase) {
+  const fs::path dir = fs::path(NGF_SOURCE_DIR) / "cases";
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".toml") continue;
+    ++n;
+    const Result r = ngf({"describe", e.path().string()});
+    EXPECT_EQ(r.code, 0) << e.path() << context(r);
+    EXPECT_TRUE(contains(r.out, "# grid:")) << e.path() << context(r);
+  }
+  EXPECT_GT(n, 0);
+  EXPECT_TRUE(fs::is_empty(work)) << listing(work);
+}

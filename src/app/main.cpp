@@ -12,6 +12,7 @@
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/io/summary.hpp"
 #include "ngf/scenes/scene.hpp"
+#include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/bench.hpp"
 #include "ngf/sim/runner.hpp"
 #include "ngf/sim/series.hpp"
@@ -47,6 +48,24 @@ int describe(const std::string& path, const std::vector<std::string>& sets, bool
   ngf::Case c = load(path, sets);
   if (template_only) {
     std::cout << c.template_toml();
+    return 0;
+  }
+  if (c.scene() == "split_bottom") {
+    ngf::SplitBottomSetup s = ngf::build_split_bottom(c);
+    const ngf::Axis ax(s.spec.x_axis), ay(s.spec.y_axis);
+    std::cout << c.resolved_toml() << "\n";
+    std::cout << fmt::format("# grid: {} x {} cells (r x z) on [{:.6g}, {:.6g}] x [0, {:.6g}] m; dr {:.4g} to {:.4g} m, "
+                             "dz {:.4g} to {:.4g} m\n",
+                             ax.n(), ay.n(), ax.lo(), ax.hi(), ay.hi(), ax.min_width(), ax.max_width(), ay.min_width(),
+                             ay.max_width());
+    std::cout << fmt::format("# unknowns: {} (omega and ln g per cell), sparse Jacobian (KLU, AMD ordering)\n",
+                             2L * ax.n() * ay.n());
+    std::cout << fmt::format("# pressure: {:.6g} Pa at the top to {:.6g} Pa at the bottom; floor in I: {:.6g} Pa\n",
+                             s.P_top, s.spec.P.front(), s.spec.P_min);
+    std::cout << fmt::format("# top: {}; split: width {:.4g} m about R_S = {:.4g} m\n",
+                             s.P_top > 0 ? "plate (P_top, no shear traction)" : "free surface", s.split_width, s.R_S);
+    if (ngf::is_series(c))
+      std::cout << fmt::format("# series over {}: {} members\n", c.str("series.key"), c.list("series.values").size());
     return 0;
   }
   ngf::SceneSetup s = ngf::build_scene(c);
