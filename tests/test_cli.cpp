@@ -433,7 +433,7 @@ TEST_F(Cli, ShippedCasesRun) {
     SCOPED_TRACE(c.string());
     const fs::path out = root / ("shipped_" + c.stem().string());
     const std::string text = read_text(c);
-    const bool two_d = contains(text, "split_bottom");
+    const bool two_d = contains(text, "scene = \"split_bottom\"");
     const bool series = contains(text, "[series]") && !contains(text, "key = \"\"");
     std::vector<std::string> args{"run", c.string(), "--out", out.string()};
     for (const char* s : two_d ? std::vector<const char*>{"grid.nr=32", "grid.nz=16"} : std::vector<const char*>{"grid.n=60"}) {

@@ -8,6 +8,7 @@ namespace ngf {
 // Exit codes of the `ngf` program.
 enum ExitCode : int {
   exit_ok = 0,
+  exit_check_failed = 1,  // ngf check ran, and an assertion of the report failed
   exit_input_error = 2,   // bad case file, bad option, bad value
   exit_solver_error = 3,  // a solver failed or the result did not pass verification
   exit_internal_error = 4,

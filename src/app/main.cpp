@@ -14,6 +14,7 @@
 #include "ngf/scenes/scene.hpp"
 #include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/bench.hpp"
+#include "ngf/sim/check.hpp"
 #include "ngf/sim/runner.hpp"
 #include "ngf/sim/series.hpp"
 #include "ngf/version.hpp"
@@ -106,6 +107,10 @@ int main(int argc, char** argv) {
   run->add_option("case", case_path, "case file (TOML)");
   run->add_option("--set", sets, "override a case key: --set material.mu_s=0.2 (repeatable)")->take_all();
   run->add_option("--out", out_dir, "output directory (default: output.dir or out/<case name>)");
+  auto* check = app.add_subcommand("check", "steady limit (IDA) vs direct steady solve (KINSOL) vs the reduced xi(mu) form");
+  check->add_option("case", case_path, "case file (TOML)");
+  check->add_option("--set", sets, "override a case key (repeatable)")->take_all();
+  check->add_option("--out", out_dir, "output directory (default: out/<case name>/check)");
   auto* desc = app.add_subcommand("describe", "print the resolved case, grid and derived scales (no solve)");
   desc->add_option("case", case_path, "case file (TOML)");
   desc->add_option("--set", sets, "override a case key (repeatable)")->take_all();
@@ -136,6 +141,15 @@ int main(int argc, char** argv) {
   std::string dir = out_dir, name;
   try {
     if (*desc) return describe(case_path, sets, template_only);
+    if (*check) {
+      ngf::Case c = load(case_path, sets);
+      name = c.name();
+      dir = !out_dir.empty() ? out_dir : "out/" + c.name() + "/check";
+      const ngf::CheckReport rep = ngf::run_check_and_write(c, dir);
+      std::cout << rep.text;
+      std::cout << fmt::format("  report: {}/check.json, fields: {}/check_fields.h5\n", dir, dir);
+      return rep.passed ? 0 : ngf::exit_check_failed;
+    }
     if (*bench && bench_sbsc)
       return ngf::run_bench_sbsc(sbsc_case, csv == "out/bench/bench_1d.csv" ? "out/bench/bench_sbsc.csv" : csv, sbsc_ref, repeats);
     if (*bench) return ngf::run_bench(cases_dir, csv, repeats, bench_n);

@@ -1,0 +1,536 @@
+// `ngf check` (see include/ngf/sim/check.hpp).
+//
+// Stages (each a run_case on a copy of the case, so each uses exactly the solve path of `ngf run`):
+//   1 "ida":     case.mode = transient-to-steady, solver.polish = true (IDA until the steady-state
+//                detector fires, then a KINSOL polish), form dynamic;
+//   2 "kinsol":  case.mode = steady, form dynamic (direct KINSOL, grid sequencing as configured);
+//   3 "reduced": case.mode = steady, form reduced;
+//   4 stability (check.stability): IDA restarted from the state of stage 2 with ln g perturbed by
+//                check.perturbation times a smooth pattern, stopped when the steady measure falls
+//                below solver.ss_tol, then polished by KINSOL.
+// A stage that throws SolverError is reported as failed (the check fails); InputError propagates.
+// A series case (series.key set) is checked on its first member (series.values[0]).
+//
+// Assertions:
+//  * 1 vs 2 (numerics): max |w1 - w2| / |w_wall| and max |g1 - g2| / max g2 below tol_12, and every
+//    asserted summary scalar within tol_12 (relative; w_norm probe values absolute). Both states
+//    are KINSOL-verified steady states of the same discrete equations (scaled residual <=
+//    solver.ftol), so they differ by about ftol times the condition number of the Jacobian:
+//    tol_12 = max(1e-6, 1e4 * solver.ftol) (1e-6 at the default ftol 1e-10). The erf band fit and
+//    the torque imbalance (a round-off-level number) are reported but not asserted.
+//  * 2 vs 3 (physics): max |w2 - w3| / |w_wall| <= check.max_dw_forms and max |g2 - g3| / max g2 <=
+//    check.max_dg_forms; scalars reported.
+//  * stability: the restart reaches the steady detector (no collapse to g = 0, no run-away), its end
+//    state is closer to the steady state than the initial perturbation was, and its KINSOL polish
+//    lands on the steady state of stage 2 within tol_12.
+// Validity of the linearisation, on the dynamic solution of stage 2, per cell:
+//  * validity (the relative residual of the reduced equation): |R_red - R_dyn| / (|mu_s - mu| +
+//    b I^alpha), where R_* are the local terms of the fluidity rows (rheology::fluidity_local_term)
+//    evaluated with the mu and I of the dynamic solution; since the dynamic row vanishes there,
+//    |R_red - R_dyn| is the reduced row's residual, measured against the size of the local terms;
+//  * validity_gloc: |g - g_loc| / g_loc where mu > mu_s (NaN elsewhere).
+//  Summarised as the fraction of cells with validity < 0.1.
+#include "ngf/sim/check.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fmt/core.h>
+#include <memory>
+#include <numbers>
+
+#include "ngf/errors.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/physics/rheology.hpp"
+#include "ngf/scenes/scene.hpp"
+#include "ngf/scenes/split_bottom.hpp"
+#include "ngf/sim/runner.hpp"
+#include "ngf/sim/series.hpp"
+#include "ngf/solvers/ida_driver.hpp"
+#include "ngf/solvers/kinsol_driver.hpp"
+#include "run_common.hpp"
+
+namespace ngf {
+
+namespace {
+
+using ojson = nlohmann::ordered_json;
+
+struct Stage {
+  std::string name;
+  bool ok = false;
+  std::string error;
+  RunOutput out;
+  double seconds = 0;
+};
+
+Stage run_stage(const std::string& name, Case c) {
+  Stage s;
+  s.name = name;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    s.out = run_case(c);
+    s.ok = s.out.state == "steady" && s.out.converged;
+    if (!s.ok) s.error = fmt::format("ended in state '{}' (converged = {})", s.out.state, s.out.converged);
+  } catch (const SolverError& e) {
+    s.ok = false;
+    s.error = e.what();
+  }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+const std::vector<double>* field(const RunOutput& r, const std::string& name) {
+  for (const auto& f : r.data.fields)
+    if (f.name == name) return &f.values;
+  return nullptr;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+struct FieldDiff {
+  double max_dw = NAN, rms_dw = NAN, max_dg = NAN, rms_dg = NAN;
+  std::vector<double> dw, dg;  // signed, normalised
+};
+
+// (a - b) normalised by w_wall and by max g of b.
+FieldDiff field_diff(const RunOutput& a, const RunOutput& b, double w_wall) {
+  FieldDiff d;
+  const auto &wa = *field(a, "w"), &wb = *field(b, "w"), &ga = *field(a, "g"), &gb = *field(b, "g");
+  const double gmax = max_abs(gb);
+  const std::size_t n = wa.size();
+  d.dw.resize(n);
+  d.dg.resize(n);
+  double sw = 0, sg = 0;
+  d.max_dw = d.max_dg = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    d.dw[i] = (wa[i] - wb[i]) / std::abs(w_wall);
+    d.dg[i] = (ga[i] - gb[i]) / gmax;
+    d.max_dw = std::max(d.max_dw, std::abs(d.dw[i]));
+    d.max_dg = std::max(d.max_dg, std::abs(d.dg[i]));
+    sw += d.dw[i] * d.dw[i];
+    sg += d.dg[i] * d.dg[i];
+  }
+  d.rms_dw = std::sqrt(sw / n);
+  d.rms_dg = std::sqrt(sg / n);
+  return d;
+}
+
+// Numeric leaves of a summary that describe the solution (not the solve), by dotted path.
+void flatten(const nlohmann::json& j, const std::string& prefix, std::vector<std::pair<std::string, double>>& out) {
+  static const std::vector<std::string> skip_top = {
+      "ngf_version", "residual_max_norm", "residual_tolerance", "solve_wall_time_s", "t_final_s",
+      "polish_change", "grid", "stats", "w_wall", "H_m", "R_S_m", "P_top_Pa"};
+  if (j.is_object()) {
+    for (const auto& [k, v] : j.items()) {
+      if (prefix.empty() && std::find(skip_top.begin(), skip_top.end(), k) != skip_top.end()) continue;
+      if (k.find("richardson") != std::string::npos || k.find("error_estimate") != std::string::npos) continue;
+      if (k == "r_over_R_S" || k == "z_over_H" || k == "y_m" || k == "r_m") continue;  // probe positions
+      flatten(v, prefix.empty() ? k : prefix + "." + k, out);
+    }
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) flatten(j[i], fmt::format("{}[{}]", prefix, i), out);
+  } else if (j.is_number()) {
+    out.emplace_back(prefix, j.get<double>());
+  }
+}
+
+// Differences of the common scalars of two summaries (a - b); `tol` > 0: asserted ones are
+// checked against it.
+ojson scalar_diffs(const nlohmann::json& a, const nlohmann::json& b, double tol, bool& all_ok, double& worst) {
+  std::vector<std::pair<std::string, double>> fa, fb;
+  flatten(a, "", fa);
+  flatten(b, "", fb);
+  ojson out = ojson::array();
+  all_ok = true;
+  worst = 0;
+  for (const auto& [k, va] : fa) {
+    const auto it = std::find_if(fb.begin(), fb.end(), [&](const auto& p) { return p.first == k; });
+    if (it == fb.end()) continue;
+    const double vb = it->second;
+    const bool absolute = k.find("w_norm") != std::string::npos;
+    const double den = std::max({std::abs(va), std::abs(vb), 1e-300});
+    const double diff = absolute ? std::abs(va - vb) : (va == vb ? 0.0 : std::abs(va - vb) / den);
+    const bool asserted = tol > 0 && k.rfind("band_fit", 0) != 0 && k != "torque_imbalance";
+    ojson e = {{"key", k}, {"a", va}, {"b", vb}, {"diff", va - vb}, {absolute ? "abs_diff" : "rel_diff", diff}};
+    if (tol > 0) {
+      e["asserted"] = asserted;
+      if (asserted) {
+        const bool ok = diff <= tol;
+        e["pass"] = ok;
+        all_ok = all_ok && ok;
+        worst = std::max(worst, diff);
+      }
+    }
+    out.push_back(e);
+  }
+  return out;
+}
+
+
+ojson jnum(double v) { return std::isfinite(v) ? ojson(v) : ojson(nullptr); }
+
+// The stability restart (stage 4).
+struct Stability {
+  bool ran = false, returned = false, collapsed = false, reached_steady = false, polished = false;
+  double initial_dist = NAN, end_dist = NAN, end_dw = NAN, polished_dist = NAN, polished_dw = NAN, t_end = NAN;
+  long steps = 0;
+  std::string message;
+};
+
+Stability stability_check(Case c, const std::vector<double>& y_ss, double w_wall, double eps, double tol) {
+  Stability st;
+  st.ran = true;
+  c = c.with("case.mode=\"transient-to-steady\"").with("case.form=\"dynamic\"");
+  std::unique_ptr<DaeSystem> model;
+  std::vector<double> pattern;  // per cell, in [-1, 1]
+  double g_nominal = 1, t0 = 1;
+  auto unit = [](const std::vector<double>& faces, double x) { return (x - faces.front()) / (faces.back() - faces.front()); };
+  if (c.scene() == "split_bottom") {
+    const SplitBottomSetup s = build_split_bottom(c);
+    auto m = std::make_unique<AntiPlaneModel2D>(s.spec);
+    for (int j = 0; j < m->ny(); ++j)
+      for (int i = 0; i < m->nx(); ++i)
+        pattern.push_back(std::cos(std::numbers::pi * unit(m->x_axis().faces(), m->x_axis().centres()[i])) *
+                          std::cos(std::numbers::pi * unit(m->y_axis().faces(), m->y_axis().centres()[j])));
+    g_nominal = s.g_nominal;
+    t0 = s.spec.material.t0;
+    model = std::move(m);
+  } else {
+    const SceneSetup s = build_scene(c);
+    auto m = std::make_unique<AntiPlaneModel>(s.spec);
+    for (int i = 0; i < m->n(); ++i)
+      pattern.push_back(std::cos(std::numbers::pi * unit(m->axis().faces(), m->axis().centres()[i])));
+    g_nominal = s.g_nominal;
+    t0 = s.spec.material.t0;
+    model = std::move(m);
+  }
+  const long nc = static_cast<long>(pattern.size());
+  double arrest_log_g = 0;
+  const KinsolOptions kopt = detail::kinsol_options(c, g_nominal, arrest_log_g);
+  IdaOptions iopt = detail::ida_options(c, t0);
+  iopt.output_times = {iopt.t_end};
+  const double ss_tol = c.number("solver.ss_tol");
+  std::vector<double> y0 = y_ss;
+  for (long k = 0; k < nc; ++k) y0[2 * k + 1] += eps * pattern[k];
+  auto dist = [&](const std::vector<double>& y, double& dw) {
+    double du = 0;
+    dw = 0;
+    for (long k = 0; k < nc; ++k) {
+      du = std::max(du, std::abs(y[2 * k + 1] - y_ss[2 * k + 1]));
+      dw = std::max(dw, std::abs(y[2 * k] - y_ss[2 * k]) / std::abs(w_wall));
+    }
+    return du;
+  };
+  double dw0 = 0;
+  st.initial_dist = dist(y0, dw0);
+  bool arrested = false, steady = false;
+  auto monitor = [&](double, const double* yy, const double* yp) {
+    double mlg = -INFINITY;
+    for (long k = 0; k < nc; ++k) mlg = std::max(mlg, yy[2 * k + 1]);
+    if (mlg < arrest_log_g) return arrested = true;
+    if (detail::steady_measure(yp, model->size(), t0) < ss_tol) return steady = true;
+    return false;
+  };
+  try {
+    const IdaResult r = integrate(*model, y0, iopt, {}, monitor);
+    st.t_end = r.t;
+    st.steps = r.stats.steps;
+    st.collapsed = arrested;
+    st.reached_steady = steady;
+    st.end_dist = dist(r.y, st.end_dw);
+    if (steady) {
+      const KinsolResult k = kinsol_solve(*model, r.y, kopt);
+      st.polished = k.converged;
+      if (k.converged) st.polished_dist = dist(k.y, st.polished_dw);
+    }
+  } catch (const SolverError& e) {
+    st.message = std::string("IDA restart failed: ") + e.what();
+    return st;
+  }
+  st.returned = st.reached_steady && !st.collapsed && st.end_dist < st.initial_dist && st.polished &&
+                st.polished_dist <= tol && st.polished_dw <= tol;
+  if (st.collapsed)
+    st.message = "the perturbed state collapsed towards g = 0 (the no-flow branch): the steady state is unstable";
+  else if (!st.reached_steady)
+    st.message = fmt::format("no steady state by t = {:.6g} s after the perturbation (a saddle or a slow drift)", st.t_end);
+  else if (!st.returned)
+    st.message = fmt::format("the perturbed run settled elsewhere (max |d ln g| = {:.3g} after polish): the steady state of "
+                             "stage 2 is a saddle or another branch exists",
+                             st.polished_dist);
+  else
+    st.message = "returned to the steady state";
+  return st;
+}
+
+std::string pf(bool ok) { return ok ? "PASS" : "FAIL"; }
+
+struct Validity {
+  std::vector<double> residual, gloc;
+  double frac_below_0p1 = NAN, max_residual = NAN, median_residual = NAN;
+};
+
+Validity validity(const Material& m, const RunOutput& r) {
+  Validity v;
+  const auto &mu = *field(r, "mu"), &I = *field(r, "I"), &g = *field(r, "g"), &gl = *field(r, "g_loc");
+  const std::size_t n = mu.size();
+  v.residual.resize(n);
+  v.gloc.resize(n);
+  int below = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rd = rheology::fluidity_local_term(m, false, mu[i], I[i]).value;
+    const double rr = rheology::fluidity_local_term(m, true, mu[i], I[i]).value;
+    const double den = std::abs(m.mu_s - mu[i]) + m.b * std::pow(I[i], m.alpha);
+    v.residual[i] = den > 0 ? std::abs(rr - rd) / den : 0.0;
+    v.gloc[i] = (mu[i] > m.mu_s && gl[i] > 0) ? std::abs(g[i] - gl[i]) / gl[i] : NAN;
+    if (v.residual[i] < 0.1) ++below;
+  }
+  v.frac_below_0p1 = n ? double(below) / n : NAN;
+  std::vector<double> s = v.residual;
+  std::sort(s.begin(), s.end());
+  v.max_residual = s.empty() ? NAN : s.back();
+  v.median_residual = s.empty() ? NAN : s[s.size() / 2];
+  return v;
+}
+
+struct Internal {
+  CheckReport rep;
+  Stage s1, s2, s3;
+  Validity val;
+  FieldDiff d12, d23, d13;
+  double w_wall = 1;
+  bool have12 = false, have23 = false, have13 = false;
+};
+
+Internal check_internal(const Case& c_in) {
+  Internal in;
+  Case c = c_in;
+  ojson& J = in.rep.json;
+  std::string series_note;
+  if (is_series(c)) {
+    const std::string key = c.str("series.key");
+    const std::vector<double> vals = c.list("series.values");
+    if (vals.empty()) throw InputError("series.key is set but series.values is empty");
+    const std::string v0 = fmt::format("{}", vals[0]);
+    c = c.with(key + "=" + v0).with("series.key=\"\"");
+    series_note = fmt::format("series case: checked on its first member, {} = {}", key, v0);
+  }
+  Case base = c.with("output.snapshots=false");
+  const double ftol = c.number("solver.ftol");
+  const double tol12 = std::max(1e-6, 1e4 * ftol);
+  const double max_dw = c.number("check.max_dw_forms"), max_dg = c.number("check.max_dg_forms");
+  const bool do_stab = c.flag("check.stability");
+  const double eps = c.number("check.perturbation");
+  if (!(eps > 0 && eps < 1)) throw InputError("check.perturbation must lie in (0, 1)");
+  if (!(max_dw > 0) || !(max_dg > 0)) throw InputError("check.max_dw_forms and check.max_dg_forms must be positive");
+
+  const Case c1 = base.with("case.form=\"dynamic\"").with("case.mode=\"transient-to-steady\"").with("solver.polish=true");
+  const Case c2 = base.with("case.form=\"dynamic\"").with("case.mode=\"steady\"");
+  const Case c3 = base.with("case.mode=\"steady\"").with("case.form=\"reduced\"");
+  in.s1 = run_stage("ida", c1);
+  in.s2 = run_stage("kinsol", c2);
+  in.s3 = run_stage("reduced", c3);
+  const Stage* ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : nullptr;
+  if (ref) in.w_wall = ref->out.summary.value("w_wall", 1.0);
+
+  J["case"] = c_in.name();
+  J["scene"] = c.scene();
+  if (!series_note.empty()) J["note"] = series_note;
+  J["tolerances"] = {{"solver_ftol", ftol},
+                     {"tol_12", tol12},
+                     {"tol_12_rule", "max(1e-6, 1e4 * solver.ftol): two verified steady states of the same discrete "
+                                     "equations differ by ftol times a condition factor"},
+                     {"max_dw_forms", max_dw},
+                     {"max_dg_forms", max_dg}};
+  ojson stages = ojson::array();
+  for (const Stage* s : {&in.s1, &in.s2, &in.s3}) {
+    ojson e = {{"stage", s->name}, {"ok", s->ok}, {"wall_s", s->seconds}};
+    if (!s->error.empty()) e["error"] = s->error;
+    if (!s->out.summary.is_null()) {
+      e["state"] = s->out.state;
+      e["solve_path"] = s->out.summary.value("solve_path", "");
+      e["residual_max_norm"] = s->out.summary.value("residual_max_norm", NAN);
+    }
+    stages.push_back(e);
+  }
+  J["stages"] = stages;
+  bool passed = in.s1.ok && in.s2.ok && in.s3.ok;
+
+  // 1 vs 2
+  ojson j12 = {{"available", in.s1.ok && in.s2.ok}};
+  bool pass12 = false;
+  if (in.s1.ok && in.s2.ok) {
+    in.have12 = true;
+    in.d12 = field_diff(in.s1.out, in.s2.out, in.w_wall);
+    bool sc_ok = true;
+    double worst = 0;
+    j12["max_dw_over_w_wall"] = in.d12.max_dw;
+    j12["max_dg_over_max_g"] = in.d12.max_dg;
+    j12["rms_dw_over_w_wall"] = in.d12.rms_dw;
+    j12["rms_dg_over_max_g"] = in.d12.rms_dg;
+    j12["scalars"] = scalar_diffs(in.s1.out.summary, in.s2.out.summary, tol12, sc_ok, worst);
+    j12["worst_asserted_scalar_diff"] = worst;
+    pass12 = in.d12.max_dw <= tol12 && in.d12.max_dg <= tol12 && sc_ok;
+    if (!pass12 && (in.d12.max_dg > 0.1 || in.d12.max_dw > 0.1))
+      j12["message"] = "the IDA steady limit and the direct KINSOL solve landed on different steady states (branches)";
+  } else if (in.s2.ok && !in.s1.ok && in.s1.out.state == "arrested") {
+    j12["message"] = "IDA from the initial state collapsed to g = 0 (no flow) while KINSOL found a flowing state: "
+                     "different branches";
+  }
+  j12["pass"] = pass12;
+  J["ida_vs_kinsol"] = j12;
+  passed = passed && pass12;
+
+  // forms: 2 (or 1) vs 3
+  ojson jf = {{"available", ref != nullptr && in.s3.ok}};
+  bool passf = false;
+  if (ref && in.s3.ok) {
+    in.have23 = true;
+    in.d23 = field_diff(ref->out, in.s3.out, in.w_wall);
+    jf["dynamic_stage"] = ref->name;
+    jf["max_dw_over_w_wall"] = in.d23.max_dw;
+    jf["rms_dw_over_w_wall"] = in.d23.rms_dw;
+    jf["max_dg_over_max_g"] = in.d23.max_dg;
+    jf["rms_dg_over_max_g"] = in.d23.rms_dg;
+    bool dummy = true;
+    double w = 0;
+    jf["scalars"] = scalar_diffs(ref->out.summary, in.s3.out.summary, 0.0, dummy, w);
+    if (in.s1.ok && ref != &in.s1) {
+      in.have13 = true;
+      in.d13 = field_diff(in.s1.out, in.s3.out, in.w_wall);
+      jf["ida_vs_reduced"] = {{"max_dw_over_w_wall", in.d13.max_dw}, {"rms_dw_over_w_wall", in.d13.rms_dw},
+                              {"max_dg_over_max_g", in.d13.max_dg}, {"rms_dg_over_max_g", in.d13.rms_dg}};
+    }
+    passf = in.d23.max_dw <= max_dw && in.d23.max_dg <= max_dg;
+  }
+  jf["pass"] = passf;
+  J["dynamic_vs_reduced"] = jf;
+  passed = passed && passf;
+
+  // validity of the linearisation on the dynamic solution
+  if (ref) {
+    Case cm = c;
+    const Material mat = c.scene() == "split_bottom" ? build_split_bottom(cm).spec.material : build_scene(cm).spec.material;
+    in.val = validity(mat, ref->out);
+    J["validity"] = {{"definition", "|R_reduced - R_dynamic| / (|mu_s - mu| + b I^alpha) on the dynamic steady state "
+                                    "(the reduced equation's residual relative to its local terms)"},
+                     {"fraction_below_0.1", in.val.frac_below_0p1},
+                     {"median", in.val.median_residual},
+                     {"max", in.val.max_residual}};
+  }
+
+  // stability
+  Stability st;
+  if (do_stab && in.s2.ok) {
+    st = stability_check(base, in.s2.out.y, in.w_wall, eps, tol12);
+    J["stability"] = {{"ran", true},
+                      {"perturbation", eps},
+                      {"pattern", "ln g += perturbation * cos(pi s_x) [cos(pi s_z)], s in [0, 1] across the domain"},
+                      {"returned", st.returned},
+                      {"collapsed_to_g0", st.collapsed},
+                      {"reached_steady", st.reached_steady},
+                      {"initial_max_dln_g", jnum(st.initial_dist)},
+                      {"end_max_dln_g", jnum(st.end_dist)},
+                      {"end_max_dw_over_w_wall", jnum(st.end_dw)},
+                      {"polished_max_dln_g", jnum(st.polished_dist)},
+                      {"polished_max_dw_over_w_wall", jnum(st.polished_dw)},
+                      {"t_end_s", jnum(st.t_end)},
+                      {"ida_steps", st.steps},
+                      {"message", st.message},
+                      {"pass", st.returned}};
+    passed = passed && st.returned;
+  } else {
+    J["stability"] = {{"ran", false}, {"reason", do_stab ? "stage kinsol failed" : "check.stability = false"}};
+  }
+  J["passed"] = passed;
+  in.rep.passed = passed;
+
+  // text table
+  std::string t = fmt::format("ngf check {} ({})\n", c_in.name(), c.scene());
+  if (!series_note.empty()) t += "  " + series_note + "\n";
+  for (const Stage* s : {&in.s1, &in.s2, &in.s3})
+    t += fmt::format("  stage {:<8} {:<4} {:7.3f} s  {}\n", s->name, s->ok ? "ok" : "FAIL", s->seconds,
+                     s->ok ? s->out.summary.value("solve_path", "") : s->error);
+  if (in.have12)
+    t += fmt::format("  1 vs 2  max|dw|/w_wall {:.2e}  max|dg|/max g {:.2e}  worst scalar {:.2e}  (tol {:.1e})  {}\n",
+                     in.d12.max_dw, in.d12.max_dg, j12["worst_asserted_scalar_diff"].get<double>(), tol12, pf(pass12));
+  else
+    t += "  1 vs 2  not available  FAIL\n";
+  if (in.have23)
+    t += fmt::format("  2 vs 3  max|dw|/w_wall {:.2e} (<= {:.3g})  max|dg|/max g {:.2e} (<= {:.3g})  rms {:.2e} / {:.2e}  {}\n",
+                     in.d23.max_dw, max_dw, in.d23.max_dg, max_dg, in.d23.rms_dw, in.d23.rms_dg, pf(passf));
+  else
+    t += "  2 vs 3  not available  FAIL\n";
+  if (ref)
+    t += fmt::format("  validity (reduced residual on the dynamic state): {:.1f} % of cells below 0.1, max {:.2e}\n",
+                     100 * in.val.frac_below_0p1, in.val.max_residual);
+  if (st.ran)
+    t += fmt::format("  stability (ln g + {:.1e}): {}; end |d ln g| {:.2e}, polished {:.2e}  {}\n", eps, st.message,
+                     st.end_dist, st.polished_dist, pf(st.returned));
+  else
+    t += fmt::format("  stability: not run ({})\n", J["stability"]["reason"].get<std::string>());
+  t += fmt::format("  check: {}\n", passed ? "PASSED" : "FAILED");
+  in.rep.text = t;
+  return in;
+}
+
+}  // namespace
+
+CheckReport run_check(const Case& c) { return check_internal(c).rep; }
+
+CheckReport run_check_and_write(const Case& c, const std::string& dir) {
+  Internal in = check_internal(c);
+  const Stage* ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : in.s3.ok ? &in.s3 : nullptr;
+  try {
+    std::filesystem::create_directories(dir);
+    const auto path = [&](const std::string& f) { return (std::filesystem::path(dir) / f).string(); };
+    write_text_atomic(path("check.json"), in.rep.json.dump(2) + "\n");
+    write_text_atomic(path("check.txt"), in.rep.text);
+    if (ref) {
+      ResultData d;
+      const ResultData& r = ref->out.data;
+      d.string_attrs = r.string_attrs;
+      d.string_attrs["check_dynamic_stage"] = ref->name;
+      d.double_attrs = r.double_attrs;
+      d.double_attrs["w_wall"] = in.w_wall;
+      d.int_attrs = r.int_attrs;
+      d.int_attrs["check_passed"] = in.rep.passed ? 1 : 0;
+      d.centres = r.centres;
+      d.faces = r.faces;
+      d.grid = r.grid;
+      d.field_shape = r.field_shape;
+      d.case_text = r.case_text;
+      const std::string wu = r.string_attrs.count("w_unit") ? r.string_attrs.at("w_unit") : "";
+      for (const Stage* s : {&in.s1, &in.s2, &in.s3}) {
+        if (!s->ok) continue;
+        d.fields.push_back({"w_" + s->name, wu, *field(s->out, "w")});
+        d.fields.push_back({"g_" + s->name, "1/s", *field(s->out, "g")});
+      }
+      for (const char* f : {"mu", "g_loc", "P"})
+        if (const auto* v = field(ref->out, f)) d.fields.push_back({f, f == std::string("mu") ? "1" : f == std::string("P") ? "Pa" : "1/s", *v});
+      if (in.have12) {
+        d.fields.push_back({"dw_solvers", "1", in.d12.dw});
+        d.fields.push_back({"dg_solvers", "1", in.d12.dg});
+      }
+      if (in.have23) {
+        d.fields.push_back({"dw_forms", "1", in.d23.dw});
+        d.fields.push_back({"dg_forms", "1", in.d23.dg});
+      }
+      if (!in.val.residual.empty()) {
+        d.fields.push_back({"validity", "1", in.val.residual});
+        d.fields.push_back({"validity_gloc", "1", in.val.gloc});
+      }
+      write_hdf5(path("check_fields.h5"), d);
+    }
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("cannot write the check report to '{}': {}", dir, e.what()));
+  }
+  return in.rep;
+}
+
+}  // namespace ngf
