@@ -51,6 +51,7 @@ add_library(ngf_core STATIC
   src/sim/diagnostics.cpp
   src/sim/runner.cpp
   src/sim/series.cpp
+  src/sim/check.cpp
   src/sim/split_bottom_run.cpp
   src/sim/run_common.cpp
   src/sim/bench.cpp
