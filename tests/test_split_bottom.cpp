@@ -105,11 +105,11 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
   }
 }
 
-// Torque convergence with split_width = d. The linear fall of model.md has kinks at R_S +- w/2
-// where the wall shear stress is log-singular: measured order 0.68 on the grids below (kept as a
-// printed measurement, not asserted). With the C1 profile (geometry.split_profile = "smooth")
-// and cells clustered at the split (r_beta = 6) and the bottom (z_beta = 3), the torque
-// converges faster than first order (measured 1.76).
+// Torque convergence with split_width = d. With the C1 profile (geometry.split_profile =
+// "smooth") and cells clustered at the split (r_beta = 6) and the bottom (z_beta = 3) the torque
+// converges faster than first order (measured 1.55). The linear fall of model.md has kinks at
+// R_S +- w/2 where the wall stress is log-singular; its torque changes by 5e-4 and 1e-4
+// (relative) on these grids but not monotonically, so no order is asserted for it (printed).
 TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
   auto torques = [&](const char* profile) {
     std::vector<double> t;
@@ -128,7 +128,8 @@ TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
   EXPECT_GT(ps, 1.0);
   const auto tl = torques("linear");
   const double pl = std::log2(std::abs(tl[0] - tl[1]) / std::abs(tl[1] - tl[2]));
-  fmt::print("  torque, linear split: {:.7e} {:.7e} {:.7e}  observed order {:.2f} (kink-limited)\n", tl[0], tl[1], tl[2], pl);
+  fmt::print("  torque, linear split: {:.7e} {:.7e} {:.7e}  changes {:.1e}, {:.1e} (relative; order {:.2f})\n", tl[0], tl[1], tl[2],
+             (tl[1] - tl[0]) / tl[2], (tl[2] - tl[1]) / tl[2], pl);
 }
 
 // With the smooth (C1) fall of the bottom speed over a resolved width the torque converges at

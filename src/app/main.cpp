@@ -25,26 +25,6 @@ ngf::Case load(const std::string& path, const std::vector<std::string>& sets) {
   return path.empty() ? ngf::Case::builtin_default(sets) : ngf::Case::load_file(path, sets);
 }
 
-// Removes results of an earlier run of this case, so that a failure never leaves a valid-looking
-// result behind, and records the failure in DIR/error.json. `name` may be empty when the case
-// could not be loaded; then only the summary is removed.
-void record_failure(const std::string& dir, const std::string& name, const std::string& kind, const std::string& msg) {
-  namespace fs = std::filesystem;
-  if (dir.empty()) return;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (!name.empty()) {
-    fs::remove(fs::path(dir) / (name + ".h5"), ec);
-    fs::remove(fs::path(dir) / (name + ".resolved.toml"), ec);
-  }
-  fs::remove(fs::path(dir) / "summary.json", ec);
-  nlohmann::json j = {{"case", name}, {"error", kind}, {"message", msg}};
-  try {
-    ngf::write_text_atomic((fs::path(dir) / "error.json").string(), j.dump(2) + "\n");
-  } catch (...) {
-  }
-}
-
 int describe(const std::string& path, const std::vector<std::string>& sets, bool template_only) {
   ngf::Case c = load(path, sets);
   if (template_only) {
@@ -175,7 +155,7 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const ngf::InputError& e) {
     std::cerr << "ngf: input error: " << e.what() << "\n";
-    record_failure(dir, name, "input", e.what());
+    ngf::record_run_failure(dir, name, "input", e.what());
     return ngf::exit_input_error;
   } catch (const std::filesystem::filesystem_error& e) {
     std::cerr << "ngf: input error: cannot write the output directory: " << e.what() << "\n";
@@ -186,11 +166,11 @@ int main(int argc, char** argv) {
     if (e.flag() != 0) std::cerr << " [SUNDIALS flag " << e.flag() << "]";
     std::cerr << "\n";
     if (!e.advice().empty()) std::cerr << "ngf: advice: " << e.advice() << "\n";
-    record_failure(dir, name, "solver", e.what());
+    ngf::record_run_failure(dir, name, "solver", e.what());
     return ngf::exit_solver_error;
   } catch (const std::exception& e) {
     std::cerr << "ngf: internal error: " << e.what() << "\n";
-    record_failure(dir, name, "internal", e.what());
+    ngf::record_run_failure(dir, name, "internal", e.what());
     return ngf::exit_internal_error;
   }
 }

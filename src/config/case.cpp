@@ -232,6 +232,15 @@ CaseValue convert(const KeyInfo& k, const toml::node& node) {
   throw bad();
 }
 
+// A case name becomes file and directory names.
+void check_name(const std::string& name) {
+  for (char c : name)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+      throw InputError(fmt::format("case.name = \"{}\": use letters, digits, '_', '-', '.' only", name));
+  if (name.empty() || name.front() == '.')
+    throw InputError(fmt::format("case.name = \"{}\": must not be empty or start with '.'", name));
+}
+
 }  // namespace
 
 const std::vector<std::string>& scene_names() {
@@ -294,7 +303,14 @@ void Case::apply_override(const std::string& kv) {
   }
   values_[key] = convert(*k, *t.get("v"));
   user_set_.insert(key);
-  if (key == "case.name" && !std::get<std::string>(values_[key]).empty()) name_ = std::get<std::string>(values_[key]);
+  // an override of a finished case (Case::with) is checked as finish() checks a file
+  if (!scene_.empty() && !applies(*k, scene_))
+    throw InputError(fmt::format("case key '{}' is not used by scene '{}' (it applies to {})", key, scene_,
+                                 fmt::join(k->scenes, ", ")));
+  if (key == "case.name" && !std::get<std::string>(values_[key]).empty()) {
+    name_ = std::get<std::string>(values_[key]);
+    if (!scene_.empty()) check_name(name_);
+  }
 }
 
 void Case::finish() {
@@ -314,12 +330,8 @@ void Case::finish() {
   }
   const std::string given = std::get<std::string>(values_["case.name"]);
   if (!given.empty()) name_ = given;
-  for (char c : name_)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
-      throw InputError(fmt::format("case.name = \"{}\": use letters, digits, '_', '-', '.' only", name_));
   if (name_.empty()) name_ = scene_;
-  if (name_.front() == '.' || name_.find_first_not_of('.') == std::string::npos)
-    throw InputError(fmt::format("case.name = \"{}\": must not start with '.'", name_));
+  check_name(name_);
   values_["case.name"] = name_;
   // drive.kind must suit the scene
   if (values_.count("drive.kind")) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/core.h>
 
 #include "ngf/errors.hpp"
 
@@ -48,8 +49,9 @@ Axis::Axis(const AxisSpec& spec) {
     if (!(width(i) > 0.0)) throw InputError("grid: stretching too strong, a cell has zero width");
   // Beyond this the fluidity rows mix terms of very different size and Newton meets round-off.
   if (max_width() > 1e6 * min_width())
-    throw InputError("grid: stretching too strong: the largest cell is " + std::to_string(max_width() / min_width()) +
-                     " times the smallest (at most 1e6); lower grid.beta");
+    throw InputError(fmt::format("grid: stretching too strong: the largest cell is {:.3g} times the smallest (at most 1e6); "
+                                 "lower the stretching strength (grid.beta, grid.r_beta or grid.z_beta)",
+                                 max_width() / min_width()));
 }
 
 double Axis::min_width() const {

@@ -67,7 +67,8 @@ SplitBottomSetup build_split_bottom(Case& c) {
 
   const long nr = c.integer("grid.nr"), nz = c.integer("grid.nz");
   require(nr >= 3 && nz >= 3, fmt::format("grid.nr = {}, grid.nz = {}: at least 3 cells per direction are needed", nr, nz));
-  require(nr * nz <= 4000000, "grid.nr x grid.nz: more than 4 million cells");
+  // about 5 kB per cell at the factorisation (400 x 200 cells: 416 MB)
+  require(nr * nz <= 1000000, fmt::format("grid.nr x grid.nz = {}: at most 1 million cells (about 5 GB)", nr * nz));
   const double rb = c.number("grid.r_beta"), zb = c.number("grid.z_beta");
   require(rb >= 0.0 && rb <= 20.0 && zb >= 0.0 && zb <= 20.0, "grid.r_beta and grid.z_beta must lie in [0, 20]");
   s.x_axis = {out.R_shaft, out.R_out, static_cast<int>(nr), rb > 0 ? Cluster::interior : Cluster::none, rb, out.R_S};

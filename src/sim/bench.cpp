@@ -13,6 +13,10 @@
 #include "ngf/solvers/kinsol_driver.hpp"
 #include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/runner.hpp"
+#include "ngf/version.hpp"
+#include "ngf/errors.hpp"
+#include <sstream>
+#include <functional>
 
 namespace ngf {
 
@@ -77,6 +81,15 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
 int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, const std::string& reference_path,
                    int repeats) {
   namespace fs = std::filesystem;
+  if (repeats < 1) throw InputError("bench: --repeats must be at least 1");
+  std::string case_text;
+  {
+    std::ifstream in(case_path);
+    if (!in) throw InputError("bench: cannot read " + case_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    case_text = ss.str();
+  }
   auto run_grid = [&](int nr, int nz, std::vector<std::string> extra = {}) {
     std::vector<std::string> sets = {"grid.nr=" + std::to_string(nr), "grid.nz=" + std::to_string(nz), "case.mode=\"steady\"",
                                      "series.key=\"\""};
@@ -90,7 +103,9 @@ int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, co
     std::ifstream in(reference_path);
     ref = nlohmann::json::parse(in);
   }
-  if (!ref.contains("probes") || ref.value("case", "") != case_path) {
+  // the cached reference is valid for the same case text and program version only
+  const std::string key = fmt::format("{:x}", std::hash<std::string>{}(case_text + ngf::version));
+  if (!ref.contains("probes") || ref.value("case", "") != case_path || ref.value("key", "") != key) {
     std::cout << "computing the reference on 320 x 160 and 480 x 240 cells (once; cached in " << reference_path << ")\n";
     const auto [a, ca] = run_grid(320, 160, {"solver.ftol=1e-11"});
     const auto [b, cb] = run_grid(480, 240, {"solver.ftol=1e-11"});
@@ -99,7 +114,7 @@ int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, co
       const double qa = a.summary["probes"][k]["w_norm"].get<double>(), qb = b.summary["probes"][k]["w_norm"].get<double>();
       q.push_back(qb + (qb - qa) / (1.5 * 1.5 - 1.0));  // second order, grids in ratio 1.5
     }
-    ref = {{"case", case_path}, {"probes", q}, {"grids", {"320x160", "480x240"}},
+    ref = {{"case", case_path}, {"key", key}, {"probes", q}, {"grids", {"320x160", "480x240"}},
            {"method", "Richardson extrapolation, order 2, grid ratio 1.5"}, {"ngf_version", a.summary["ngf_version"]}};
     fs::create_directories(fs::path(reference_path).parent_path());
     write_text_atomic(reference_path, ref.dump(2) + "\n");
@@ -116,6 +131,7 @@ int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, co
       best = std::min(best, out.summary["solve_wall_time_s"].get<double>());
       err = 0.0;
       err_r = out.summary["probes"][0].contains("w_norm_richardson") ? 0.0 : NAN;
+      if (out.summary["probes"].size() != qref.size()) throw InputError("bench: the cached reference has other probes; delete it");
       for (std::size_t k = 0; k < qref.size(); ++k) {
         const auto& p = out.summary["probes"][k];
         err = std::max(err, std::abs(p["w_norm"].get<double>() - qref[k]));

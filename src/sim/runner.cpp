@@ -291,6 +291,22 @@ RunOutput run_case(Case& c) {
   return out;
 }
 
+void record_run_failure(const std::string& dir, const std::string& name, const std::string& kind,
+                        const std::string& message) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) return;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!name.empty())
+    for (const char* ext : {".h5", ".xdmf", ".resolved.toml"}) fs::remove(fs::path(dir) / (name + ext), ec);
+  for (const char* f : {"summary.json", "series.csv", "series.json"}) fs::remove(fs::path(dir) / f, ec);
+  const nlohmann::json j = {{"case", name}, {"error", kind}, {"message", message}};
+  try {
+    write_text_atomic((fs::path(dir) / "error.json").string(), j.dump(2) + "\n");
+  } catch (...) {
+  }
+}
+
 RunOutput run_and_write(Case& c, const std::string& dir) {
   RunOutput out = run_case(c);
   // An output that cannot be written is a problem of the given directory: an input error.

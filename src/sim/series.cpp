@@ -28,8 +28,10 @@ struct Member {
 
 std::string value_tag(double v) {
   std::string s = fmt::format("{}", v);
-  for (char& ch : s)
+  for (char& ch : s) {
     if (ch == '-') ch = 'm';
+    if (ch == '+') ch = 'p';
+  }
   return s;
 }
 
@@ -51,6 +53,9 @@ int run_series(const Case& base, const std::string& dir, int threads) {
     m.name = fmt::format("{}_{}{}", base.name(), short_key, value_tag(values[k]));
     // the member is the base case with the key set, named after the value, without the series
     Case c = base.with(key + "=" + m.value_text).with("case.name=\"" + m.name + "\"").with("series.key=\"\"");
+    for (std::size_t j = 0; j < k; ++j)
+      if (members[j].name == m.name)
+        throw InputError(fmt::format("series.values: {} appears twice (members must differ)", m.value_text));
     cases.push_back(c);
   }
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -62,12 +67,16 @@ int run_series(const Case& base, const std::string& dir, int threads) {
       const std::size_t k = next++;
       if (k >= members.size()) return;
       Member& m = members[k];
+      const std::string mdir = (std::filesystem::path(dir) / m.name).string();
       try {
         Case c = cases[k];
-        const RunOutput r = run_and_write(c, (std::filesystem::path(dir) / m.name).string());
+        std::error_code ec;
+        std::filesystem::remove(std::filesystem::path(mdir) / "error.json", ec);
+        const RunOutput r = run_and_write(c, mdir);
         m.summary = r.summary;
       } catch (const std::exception& e) {
         m.error = e.what();
+        record_run_failure(mdir, m.name, dynamic_cast<const InputError*>(&e) ? "input" : "solver", m.error);
       }
       std::lock_guard<std::mutex> lock(print);
       std::cout << fmt::format("  {:<40} {}\n", m.name, m.error.empty() ? fmt::format("{} ({:.2f} s)", m.summary["state"].get<std::string>(),

@@ -56,8 +56,8 @@ std::vector<double> prolong(const AntiPlaneModel2D& coarse, const std::vector<do
   return y;
 }
 
-// Steady solve with grid sequencing: coarse grids of half the cells per direction while they
-// keep at least 24 x 12 cells.
+// Steady solve with grid sequencing: coarse grids of half the cells per direction, down to
+// 16 x 8 cells.
 // omega/omega0 at the probe points of a state
 std::vector<double> probe_values(const SplitBottomSetup& s, const AntiPlaneModel2D& model, const std::vector<double>& y) {
   std::vector<double> v(model.cells());
@@ -81,7 +81,8 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
     const AntiPlaneModel2D mc(sc.spec);
     const KinsolResult rc = steady_2d(cc, sc, mc, kopt, coarse_path);
     coarse_stats = rc.stats;
-    if (coarse_probes) *coarse_probes = probe_values(sc, mc, rc.y);
+    // Richardson needs the exact ratio 2 (the same mapping on half the cells)
+    if (coarse_probes && nr % 2 == 0 && nz % 2 == 0) *coarse_probes = probe_values(sc, mc, rc.y);
     y0 = prolong(mc, rc.y, model);
   }
   std::string here;
@@ -96,6 +97,7 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
   r.stats.newton_iters += coarse_stats.newton_iters;
   r.stats.residual_evals += coarse_stats.residual_evals;
   r.stats.jacobian_evals += coarse_stats.jacobian_evals;
+  r.stats.linear_setups += coarse_stats.linear_setups;
   r.stats.wall_seconds += coarse_stats.wall_seconds;
   const std::string level = fmt::format("{} on {}x{}", here, model.nx(), model.ny());
   path = coarse_path.empty() ? level : coarse_path + "; " + level;
@@ -117,10 +119,16 @@ Diag2D diagnose_2d(const SplitBottomSetup& s, const AntiPlaneModel2D& model, con
   for (double phi : b.x_lo) d.torque_drive += -two_pi * phi;  // shaft (rotating)
   for (double phi : b.x_hi) d.torque_still += two_pi * phi;   // outer wall
   for (double phi : b.y_hi) d.torque_still += two_pi * phi;   // free top (zero)
+  // Bottom faces: the driving part is r < R_S + w/2 (disk and ramp), the still ring beyond. A face
+  // that straddles that radius is apportioned by length, so that the split of the torque varies
+  // continuously with the grid instead of jumping when a face end crosses the ramp end.
+  const double r_end = s.R_S + 0.5 * s.split_width;
+  const auto& rf = model.x_axis().faces();
   for (int i = 0; i < model.nx(); ++i) {
     const double t = -two_pi * b.y_lo[i];
-    if (model.spec().w_ylo[i].value != 0.0) d.torque_drive += t;  // disk and ramp
-    else d.torque_still += t;                                      // ring
+    const double f = std::clamp((r_end - rf[i]) / (rf[i + 1] - rf[i]), 0.0, 1.0);
+    d.torque_drive += f * t;
+    d.torque_still += (1.0 - f) * t;
   }
   d.imbalance = (d.torque_drive + d.torque_still) / std::abs(d.torque_drive);
   for (int c = 0; c < model.cells(); ++c) d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel2D::iu(c)]));

@@ -29,6 +29,13 @@ RunOutput run_split_bottom(Case& c);
 // Runs a case and writes DIR/<name>.h5, DIR/summary.json, DIR/<name>.resolved.toml.
 RunOutput run_and_write(Case& c, const std::string& dir);
 
+// After a failure: removes the results of an earlier run of case `name` in `dir` (result file,
+// XDMF, resolved case, summary), so that nothing valid-looking remains, and records the failure
+// in DIR/error.json. `name` may be empty when the case could not be loaded (then only the summary
+// is removed).
+void record_run_failure(const std::string& dir, const std::string& name, const std::string& kind,
+                        const std::string& message);
+
 // Scalar diagnostics of a state of a scene.
 struct Diagnostics {
   double w_wall = 0;            // normalising velocity
