@@ -5,6 +5,8 @@
 #include <cmath>
 
 #include "ngf/errors.hpp"
+#include "ngf/version.hpp"
+#include <fmt/core.h>
 
 namespace ngf::detail {
 
@@ -80,6 +82,96 @@ double residual_tolerance(const Case& c) {
   if (c.str("case.mode") == "transient-to-steady" && !c.flag("solver.polish"))
     tol = std::max(tol, 2.0 * c.number("solver.ss_tol") + c.number("solver.rtol") + c.number("solver.atol"));
   return tol;
+}
+
+void finish_transient(const Case& c, const DaeSystem& sys, const IdaResult& r, bool arrested, bool steady,
+                      const KinsolOptions& kopt, std::vector<double>& y, RunOutput& out, std::string& path,
+                      SolverStats& kin_stats, double& dw, double& dlng) {
+  const std::string mode = c.str("case.mode");
+  if (arrested) {
+    out.state = "arrested";
+    path = fmt::format("IDA to t = {:.6g} s; g collapsed towards 0 (arrest)", r.t);
+    return;
+  }
+  if (mode != "transient-to-steady") {
+    out.state = "transient";
+    path = fmt::format("IDA to t = {:.6g} s", r.t);
+    return;
+  }
+  if (!steady)
+    throw SolverError(fmt::format("no steady state by t = {:.6g} s: the steady measure max|t0 dg/dt|/g stayed above "
+                                  "solver.ss_tol = {:.3g}", r.t, c.number("solver.ss_tol")),
+                      0, r.t, "raise solver.t_end, or loosen solver.ss_tol");
+  path = fmt::format("IDA to steady state at t = {:.6g} s", r.t);
+  if (c.flag("solver.polish")) {
+    const KinsolResult k = kinsol_solve(sys, y, kopt);
+    kin_stats = k.stats;
+    if (!k.converged)
+      throw SolverError(fmt::format("KINSOL polish of the detected steady state did not converge (flag {}, residual {:.3g})",
+                                    k.flag, k.residual_norm),
+                        k.flag, r.t, "tighten solver.ss_tol so that the transient gets closer to steady state");
+    std::vector<double> scale(sys.size());
+    sys.unknown_scales(scale.data());
+    dw = 0.0;
+    dlng = 0.0;
+    for (std::size_t i = 0; i + 1 < y.size(); i += 2) {
+      dw = std::max(dw, std::abs(k.y[i] - y[i]) / scale[i]);
+      dlng = std::max(dlng, std::abs(k.y[i + 1] - y[i + 1]));
+    }
+    y = k.y;
+    path += " + KINSOL polish";
+  }
+  out.state = "steady";
+}
+
+void verify_final_state(const Case& c, const DaeSystem& sys, const std::vector<double>& y, double t_final,
+                        RunOutput& out, double& res_norm, double& res_tol) {
+  if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final, "report this case");
+  res_norm = steady_residual_norm(sys, y);
+  res_tol = residual_tolerance(c);
+  // `converged`: the final state passes the steady residual check (for a transient: its end
+  // state happens to be steady; an arrested state never is).
+  out.converged = out.state != "arrested" && res_norm <= res_tol;
+  if (out.state == "steady" && !out.converged)
+    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
+  out.y = y;
+}
+
+void common_summary(nlohmann::json& s, const Case& c, const std::string& scene, const RunOutput& out, double res_norm,
+                    double res_tol, const std::string& path, double seconds) {
+  const std::string mode = c.str("case.mode");
+  s["ngf_version"] = ngf::version;
+  s["case"] = c.name();
+  s["scene"] = scene;
+  s["form"] = c.str("case.form");
+  s["mode"] = mode;
+  s["state"] = out.state;
+  s["converged"] = out.converged;
+  if (mode != "steady") s["end_time_reached"] = out.state == "transient";
+  s["flowing"] = out.state != "arrested";
+  s["residual_max_norm"] = res_norm;
+  s["residual_tolerance"] = res_tol;
+  s["solve_path"] = path;
+  s["solve_wall_time_s"] = seconds;
+}
+
+namespace {
+bool finite_json(const nlohmann::json& v) {
+  if (v.is_number_float()) return std::isfinite(v.get<double>());
+  if (v.is_structured())
+    for (const auto& e : v)
+      if (!finite_json(e)) return false;
+  return true;
+}
+}  // namespace
+
+void check_outputs_finite(const ResultData& data, const nlohmann::json& summary, double t_final) {
+  for (const auto* group : {&data.fields, &data.local, &data.series_scalars, &data.series_fields})
+    for (const auto& fld : *group)
+      if (!all_finite(fld.values))
+        throw SolverError("output '" + fld.name + "' has non-finite values; no output written", 0, t_final);
+  for (const auto& [k, v] : summary.items())
+    if (!finite_json(v)) throw SolverError("summary value '" + k + "' is not finite; no output written", 0, t_final);
 }
 
 }  // namespace ngf::detail

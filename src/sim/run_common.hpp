@@ -4,6 +4,8 @@
 #include <vector>
 
 #include "ngf/config/case.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/sim/runner.hpp"
 #include "ngf/solvers/ida_driver.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 
@@ -23,5 +25,25 @@ IdaOptions ida_options(Case& c, double t0);
 // Residual tolerance of a final state: solver.ftol, or for an unpolished steady state found by
 // IDA the level that the steady-state detector and IDA's tolerances guarantee.
 double residual_tolerance(const Case& c);
+
+// The end of a transient run: sets out.state ("arrested", "steady", "transient") and the solve
+// path; for transient-to-steady, refuses a run that did not reach the detector and polishes the
+// state with KINSOL when solver.polish is set (y replaced; the largest changes of w, in units of
+// w_scale, and of ln g are returned in dw, dlng).
+void finish_transient(const Case& c, const DaeSystem& sys, const IdaResult& r, bool arrested, bool steady,
+                      const KinsolOptions& kopt, std::vector<double>& y, RunOutput& out, std::string& path,
+                      SolverStats& kin_stats, double& dw, double& dlng);
+
+// Verification of the final state: finite, and for a steady state our own residual check.
+// Sets out.converged and out.y; returns the residual norm and its tolerance.
+void verify_final_state(const Case& c, const DaeSystem& sys, const std::vector<double>& y, double t_final,
+                        RunOutput& out, double& res_norm, double& res_tol);
+
+// The summary entries every scene writes.
+void common_summary(nlohmann::json& s, const Case& c, const std::string& scene, const RunOutput& out, double res_norm,
+                    double res_tol, const std::string& path, double seconds);
+
+// No output passed off as a result may hold a non-finite value: throws SolverError otherwise.
+void check_outputs_finite(const ResultData& data, const nlohmann::json& summary, double t_final);
 
 }  // namespace ngf::detail

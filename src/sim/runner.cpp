@@ -165,49 +165,12 @@ RunOutput run_case(Case& c) {
       data.series_fields.push_back({"w", scene.w_unit, snap_w});
       data.series_fields.push_back({"g", "1/s", snap_g});
     }
-    if (arrested) {
-      out.state = "arrested";
-      path = fmt::format("IDA to t = {:.6g} s; g collapsed towards 0 (arrest)", r.t);
-    } else if (to_steady) {
-      if (!steady)
-        throw SolverError(fmt::format("no steady state by t = {:.6g} s: the steady measure max|t0 dg/dt|/g stayed above "
-                                      "solver.ss_tol = {:.3g}", r.t, ss_tol),
-                          0, r.t, "raise solver.t_end, or loosen solver.ss_tol");
-      path = fmt::format("IDA to steady state at t = {:.6g} s", r.t);
-      if (c.flag("solver.polish")) {
-        const KinsolResult k = kinsol_solve(model, y, kopt);
-        kin_stats = k.stats;
-        if (!k.converged)
-          throw SolverError(fmt::format("KINSOL polish of the detected steady state did not converge (flag {}, residual {:.3g})",
-                                        k.flag, k.residual_norm),
-                            k.flag, r.t, "tighten solver.ss_tol so that the transient gets closer to steady state");
-        polish_dw = 0.0;
-        polish_dlng = 0.0;
-        for (int i = 0; i < n; ++i) {
-          polish_dw = std::max(polish_dw, std::abs(k.y[AntiPlaneModel::iw(i)] - y[AntiPlaneModel::iw(i)]));
-          polish_dlng = std::max(polish_dlng, std::abs(k.y[AntiPlaneModel::iu(i)] - y[AntiPlaneModel::iu(i)]));
-        }
-        y = k.y;
-        path += " + KINSOL polish";
-      }
-      out.state = "steady";
-    } else {
-      out.state = "transient";
-      path = fmt::format("IDA to t = {:.6g} s", r.t);
-    }
+    detail::finish_transient(c, model, r, arrested, steady, kopt, y, out, path, kin_stats, polish_dw, polish_dlng);
   }
   const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
-  // Verification: our own residual, finite values, flowing.
-  if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final, "report this case");
-  const double res_norm = steady_residual_norm(model, y);
-  const double res_tol = detail::residual_tolerance(c);
-  // `converged`: the final state passes the steady residual check (for a transient: its end
-  // state happens to be steady; an arrested state never is).
-  out.converged = out.state != "arrested" && res_norm <= res_tol;
-  if (out.state == "steady" && !out.converged)
-    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
-  out.y = y;
+  double res_norm = 0.0, res_tol = 0.0;
+  detail::verify_final_state(c, model, y, t_final, out, res_norm, res_tol);
 
   const Fields f = model.fields(y.data());
   const Diagnostics d = diagnose(scene, model, y);
@@ -218,19 +181,7 @@ RunOutput run_case(Case& c) {
 
   // summary
   nlohmann::json& s = out.summary;
-  s["ngf_version"] = ngf::version;
-  s["case"] = c.name();
-  s["scene"] = scene.scene;
-  s["form"] = c.str("case.form");
-  s["mode"] = mode;
-  s["state"] = out.state;
-  s["converged"] = out.converged;
-  if (mode != "steady") s["end_time_reached"] = out.state == "transient";
-  s["flowing"] = out.state != "arrested";
-  s["residual_max_norm"] = res_norm;
-  s["residual_tolerance"] = res_tol;
-  s["solve_path"] = path;
-  s["solve_wall_time_s"] = solve_seconds;
+  detail::common_summary(s, c, scene.scene, out, res_norm, res_tol, path, solve_seconds);
   s["w_name"] = scene.w_name;
   s["w_unit"] = scene.w_unit;
   s["w_wall"] = d.w_wall;
@@ -240,7 +191,8 @@ RunOutput run_case(Case& c) {
   s["flow_rate_m2_per_s"] = d.flow_rate;
   s["max_g_per_s"] = d.max_g;
   if (mode != "steady") s["t_final_s"] = t_final;
-  if (!std::isnan(polish_dw)) s["polish_change"] = {{"max_dw_over_w_wall", polish_dw / std::abs(d.w_wall)}, {"max_dln_g", polish_dlng}};
+  // (polish_dw is in units of the velocity scale, the nominal wall speed)
+  if (!std::isnan(polish_dw)) s["polish_change"] = {{"max_dw_over_w_scale", polish_dw}, {"max_dln_g", polish_dlng}};
   s["grid"] = {{"n", n}, {"min_width_m", model.axis().min_width()}, {"max_width_m", model.axis().max_width()}};
   s["stats"] = {{"ida", stats_json(ida_stats)}, {"kinsol", stats_json(kin_stats)}};
   nlohmann::json probes = nlohmann::json::array();
@@ -281,13 +233,7 @@ RunOutput run_case(Case& c) {
                 {"kinsol_residual_evals", double(kin_stats.residual_evals)},
                 {"kinsol_jacobian_evals", double(kin_stats.jacobian_evals)},
                 {"solve_wall_time_s", solve_seconds}};
-  for (const auto* group : {&data.fields, &data.local, &data.series_scalars, &data.series_fields})
-    for (const auto& fld : *group)
-      if (!all_finite(fld.values))
-        throw SolverError("output '" + fld.name + "' has non-finite values; no output written", 0, t_final);
-  for (const auto& [k, v] : s.items())
-    if (v.is_number_float() && !std::isfinite(v.get<double>()))
-      throw SolverError("summary value '" + k + "' is not finite; no output written", 0, t_final);
+  detail::check_outputs_finite(data, s, t_final);
   return out;
 }
 

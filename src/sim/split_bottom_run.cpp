@@ -236,37 +236,12 @@ RunOutput run_split_bottom(Case& c) {
       data.series_fields.push_back({"w", "rad/s", snap_w});
       data.series_fields.push_back({"g", "1/s", snap_g});
     }
-    if (arrested) {
-      out.state = "arrested";
-      path = fmt::format("IDA to t = {:.6g} s; g collapsed towards 0 (arrest)", r.t);
-    } else if (to_steady) {
-      if (!steady)
-        throw SolverError(fmt::format("no steady state by t = {:.6g} s (steady measure above solver.ss_tol)", r.t), 0, r.t,
-                          "raise solver.t_end, or loosen solver.ss_tol");
-      path = fmt::format("IDA to steady state at t = {:.6g} s", r.t);
-      if (c.flag("solver.polish")) {
-        const KinsolResult k = kinsol_solve(model, y, kopt);
-        kin_stats = k.stats;
-        if (!k.converged)
-          throw SolverError(fmt::format("KINSOL polish did not converge (flag {}, residual {:.3g})", k.flag, k.residual_norm),
-                            k.flag, r.t, "tighten solver.ss_tol");
-        y = k.y;
-        path += " + KINSOL polish";
-      }
-      out.state = "steady";
-    } else {
-      out.state = "transient";
-      path = fmt::format("IDA to t = {:.6g} s", r.t);
-    }
+    double dw = NAN, dlng = NAN;
+    detail::finish_transient(c, model, r, arrested, steady, kopt, y, out, path, kin_stats, dw, dlng);
   }
   const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  if (!all_finite(y)) throw SolverError("the final state has non-finite values", 0, t_final);
-  const double res_norm = steady_residual_norm(model, y);
-  const double res_tol = detail::residual_tolerance(c);
-  out.converged = out.state != "arrested" && res_norm <= res_tol;
-  if (out.state == "steady" && !out.converged)
-    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
-  out.y = y;
+  double res_norm = 0.0, res_tol = 0.0;
+  detail::verify_final_state(c, model, y, t_final, out, res_norm, res_tol);
 
   const Fields f = model.fields(y.data());
   const Diag2D d = diagnose_2d(setup, model, y);
@@ -274,19 +249,7 @@ RunOutput run_split_bottom(Case& c) {
   for (int k = 0; k < nc; ++k) w_norm[k] = f.w[k] / setup.omega0;
 
   nlohmann::json& s = out.summary;
-  s["ngf_version"] = ngf::version;
-  s["case"] = c.name();
-  s["scene"] = "split_bottom";
-  s["form"] = c.str("case.form");
-  s["mode"] = mode;
-  s["state"] = out.state;
-  s["converged"] = out.converged;
-  if (mode != "steady") s["end_time_reached"] = out.state == "transient";
-  s["flowing"] = out.state != "arrested";
-  s["residual_max_norm"] = res_norm;
-  s["residual_tolerance"] = res_tol;
-  s["solve_path"] = path;
-  s["solve_wall_time_s"] = solve_seconds;
+  detail::common_summary(s, c, "split_bottom", out, res_norm, res_tol, path, solve_seconds);
   s["w_name"] = "omega";
   s["w_unit"] = "rad/s";
   s["w_wall"] = setup.omega0;
@@ -352,12 +315,7 @@ RunOutput run_split_bottom(Case& c) {
                 {"kinsol_newton_iters", double(kin_stats.newton_iters)},
                 {"kinsol_jacobian_evals", double(kin_stats.jacobian_evals)},
                 {"solve_wall_time_s", solve_seconds}};
-  for (const auto* group : {&data.fields, &data.series_scalars, &data.series_fields})
-    for (const auto& fld : *group)
-      if (!all_finite(fld.values)) throw SolverError("output '" + fld.name + "' has non-finite values; no output written");
-  for (const auto& [k, v] : s.items())
-    if (v.is_number_float() && !std::isfinite(v.get<double>()))
-      throw SolverError("summary value '" + k + "' is not finite; no output written");
+  detail::check_outputs_finite(data, s, t_final);
   return out;
 }
 
