@@ -99,6 +99,8 @@ std::vector<KeyInfo> make_schema() {
       {"grid.nz", KeyType::integer, 60L, "", "cells along z", sbsc, {}, {}},
       {"grid.r_beta", KeyType::number, 3.0, "", "sinh clustering of the r cells about the split radius R_S (0 = uniform)", sbsc, {}, {}},
       {"grid.z_beta", KeyType::number, 1.5, "", "tanh clustering of the z cells towards the bottom (0 = uniform)", sbsc, {}, {}},
+      {"grid.r_wall_beta", KeyType::number, 0.0, "",
+       "additional tanh clustering of the r cells towards the shaft and the outer wall (0 = none)", sbsc, {}, {}},
       {"grid.cluster", KeyType::string, std::string("none"), "", "where stretching puts small cells: none | low | high | both", one_d,
        {"none", "low", "high", "both"}, {}},
       {"grid.beta", KeyType::number, 0.0, "", "tanh stretching strength (0 = uniform, up to 20; the largest cell may be at most 1e6 times the smallest)", one_d, {}, {}},

@@ -39,7 +39,10 @@ Axis::Axis(const AxisSpec& spec) {
   faces_.resize(spec.n + 1);
   for (int f = 0; f <= spec.n; ++f) {
     const double s = static_cast<double>(f) / spec.n;
-    faces_[f] = spec.lo + (spec.hi - spec.lo) * stretch(s, spec.cluster, spec.beta, p);
+    // interior clustering may be composed with a clustering towards both ends (walls): the
+    // composition of two smooth monotone maps is smooth, so the scheme stays second order
+    const double s_end = spec.cluster == Cluster::interior ? stretch(s, Cluster::both, spec.end_beta, 0.5) : s;
+    faces_[f] = spec.lo + (spec.hi - spec.lo) * stretch(s_end, spec.cluster, spec.beta, p);
   }
   faces_.front() = spec.lo;
   faces_.back() = spec.hi;

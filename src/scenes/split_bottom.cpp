@@ -71,7 +71,10 @@ SplitBottomSetup build_split_bottom(Case& c) {
   require(nr * nz <= 1000000, fmt::format("grid.nr x grid.nz = {}: at most 1 million cells (about 5 GB)", nr * nz));
   const double rb = c.number("grid.r_beta"), zb = c.number("grid.z_beta");
   require(rb >= 0.0 && rb <= 20.0 && zb >= 0.0 && zb <= 20.0, "grid.r_beta and grid.z_beta must lie in [0, 20]");
-  s.x_axis = {out.R_shaft, out.R_out, static_cast<int>(nr), rb > 0 ? Cluster::interior : Cluster::none, rb, out.R_S};
+  const double wb = c.number("grid.r_wall_beta");
+  require(wb >= 0.0 && wb <= 10.0, "grid.r_wall_beta must lie in [0, 10]");
+  s.x_axis = {out.R_shaft, out.R_out, static_cast<int>(nr), rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
+              rb > 0 ? rb : wb, out.R_S, wb};
   s.y_axis = {0.0, out.H, static_cast<int>(nz), zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
   const Axis ax(s.x_axis), ay(s.y_axis);
   const int n = ax.n() * ay.n();

@@ -18,6 +18,7 @@ struct AxisSpec {
   Cluster cluster = Cluster::none;
   double beta = 0.0;         // stretching strength (0: uniform)
   double center = 0.0;       // Cluster::interior: the point where cells are smallest (m)
+  double end_beta = 0.0;     // Cluster::interior: extra tanh clustering towards both ends (0: none)
 };
 
 // A 1D axis of n cells. Faces come from a smooth map of a uniform parameter (tanh towards the
