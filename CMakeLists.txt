@@ -68,6 +68,7 @@ target_compile_options(ngf_core PRIVATE -Wall -Wextra)
 
 add_executable(ngf src/app/main.cpp)
 target_link_libraries(ngf PRIVATE ngf_core CLI11::CLI11)
+target_compile_definitions(ngf PRIVATE NGF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(ngf PRIVATE -Wall -Wextra)
 
 enable_testing()

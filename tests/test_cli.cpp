@@ -500,3 +500,20 @@ TEST_F(Cli, DescribeEveryShippedCase) {
   EXPECT_GT(n, 0);
   EXPECT_TRUE(fs::is_empty(work)) << listing(work);
 }
+
+// `ngf check`: exit 0 when the report passes, 1 when a threshold of the case is not met, and
+// the report files (and, with Debian's python3, the figure) are written.
+TEST_F(Cli, CheckExitCodesAndReport) {
+  const fs::path c = write_case("chk", "[case]\nscene = \"annular\"\n[grid]\nn = 60\n[check]\nstability = false\n");
+  const Result ok = ngf({"check", c.string(), "--out", (root / "chk_ok").string()});
+  EXPECT_EQ(ok.code, 0) << context(ok);
+  EXPECT_TRUE(fs::is_regular_file(root / "chk_ok" / "check.json")) << listing(root / "chk_ok");
+  EXPECT_TRUE(fs::is_regular_file(root / "chk_ok" / "check_fields.h5")) << listing(root / "chk_ok");
+  EXPECT_TRUE(contains(ok.out, "PASS")) << context(ok);
+  // the annulus differs between the forms by ~1 % in w: a threshold of 1e-4 fails the check
+  const Result bad = ngf({"check", c.string(), "--set", "check.max_dw_forms=1e-4", "--out", (root / "chk_bad").string()});
+  EXPECT_EQ(bad.code, 1) << context(bad);
+  EXPECT_TRUE(contains(bad.out, "FAIL")) << context(bad);
+  const Result input = ngf({"check", c.string(), "--set", "material.d=-1"});
+  EXPECT_EQ(input.code, 2) << context(input);
+}

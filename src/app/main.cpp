@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/core.h>
+#include <cstdlib>
 #include <iostream>
 #include <numbers>
 
@@ -128,6 +129,18 @@ int main(int argc, char** argv) {
       const ngf::CheckReport rep = ngf::run_check_and_write(c, dir);
       std::cout << rep.text;
       std::cout << fmt::format("  report: {}/check.json, fields: {}/check_fields.h5\n", dir, dir);
+      // The PNG of the report is drawn by scripts/plot_check.py with Debian's python3 (numpy,
+      // matplotlib, h5py); without them the report stands, and the note says how to draw it later.
+      const std::filesystem::path script = std::filesystem::path(NGF_SOURCE_DIR) / "scripts" / "plot_check.py";
+      const std::string png = dir + "/check.png";
+      bool drawn = false;
+      if (std::filesystem::exists(script) && std::filesystem::exists("/usr/bin/python3")) {
+        const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + dir + "/check_fields.h5' -o '" + png +
+                                "' > /dev/null 2>&1";
+        drawn = std::system(cmd.c_str()) == 0;
+      }
+      std::cout << (drawn ? fmt::format("  figure: {}\n", png)
+                          : fmt::format("  figure: not drawn here; run scripts/plot_check.py {}/check_fields.h5\n", dir));
       return rep.passed ? 0 : ngf::exit_check_failed;
     }
     if (*bench && bench_sbsc)
