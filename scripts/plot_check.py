@@ -52,7 +52,8 @@ def plot_1d(fields, grid, attrs, out):
     if "validity" in fields:
         ax[1, 1].semilogy(x, np.maximum(fields["validity"], 1e-17), label="reduced residual / local terms")
     if "validity_gloc" in fields:
-        ax[1, 1].semilogy(x, fields["validity_gloc"], label="|g - g_loc| / g_loc (mu > mu_s)")
+        vg = np.where(fields["validity_gloc"] >= 0, fields["validity_gloc"], np.nan)  # -1: mu <= mu_s
+        ax[1, 1].semilogy(x, vg, label="|g - g_loc| / g_loc (mu > mu_s)")
     ax[1, 1].axhline(0.1, color="k", lw=0.6, ls="--")
     ax[1, 1].set(xlabel=f"{coord} (m)", ylabel="validity", title="where the linearisation holds (< 0.1)")
     ax[1, 1].legend(fontsize=7)

@@ -28,7 +28,8 @@
 //    b I^alpha), where R_* are the local terms of the fluidity rows (rheology::fluidity_local_term)
 //    evaluated with the mu and I of the dynamic solution; since the dynamic row vanishes there,
 //    |R_red - R_dyn| is the reduced row's residual, measured against the size of the local terms;
-//  * validity_gloc: |g - g_loc| / g_loc where mu > mu_s (NaN elsewhere).
+//  * validity_gloc: |g - g_loc| / g_loc where mu > mu_s; -1 (not applicable) elsewhere, so that the
+//    written field holds no NaN.
 //  Summarised as the fraction of cells with validity < 0.1.
 #include "ngf/sim/check.hpp"
 
@@ -287,7 +288,7 @@ Validity validity(const Material& m, const RunOutput& r) {
     const double rr = rheology::fluidity_local_term(m, true, mu[i], I[i]).value;
     const double den = std::abs(m.mu_s - mu[i]) + m.b * std::pow(I[i], m.alpha);
     v.residual[i] = den > 0 ? std::abs(rr - rd) / den : 0.0;
-    v.gloc[i] = (mu[i] > m.mu_s && gl[i] > 0) ? std::abs(g[i] - gl[i]) / gl[i] : NAN;
+    v.gloc[i] = (mu[i] > m.mu_s && gl[i] > 0) ? std::abs(g[i] - gl[i]) / gl[i] : -1.0;
     if (v.residual[i] < 0.1) ++below;
   }
   v.frac_below_0p1 = n ? double(below) / n : NAN;
