@@ -84,6 +84,45 @@ double residual_tolerance(const Case& c) {
   return tol;
 }
 
+void add_stats(SolverStats& a, const SolverStats& b) {
+  a.steps += b.steps;
+  a.residual_evals += b.residual_evals;
+  a.jacobian_evals += b.jacobian_evals;
+  a.newton_iters += b.newton_iters;
+  a.error_test_fails += b.error_test_fails;
+  a.convergence_fails += b.convergence_fails;
+  a.linear_setups += b.linear_setups;
+  a.wall_seconds += b.wall_seconds;
+}
+
+KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start, const std::vector<double>& estimate,
+                              const KinsolOptions& kopt, double t0, const std::string& coarse_path,
+                              const SolverStats& coarse_stats, const std::string& grid, std::string& path) {
+  std::string here;
+  KinsolResult r;
+  try {
+    r = steady_solve(sys, start, kopt, t0, &here);
+  } catch (const SolverError&) {
+    if (coarse_path.empty()) throw;
+    // the prolonged coarse solution was a worse start than the estimate: start again from it
+    r = steady_solve(sys, estimate, kopt, t0, &here);
+    here = "sequenced start failed; " + here;
+  }
+  add_stats(r.stats, coarse_stats);
+  const std::string level = fmt::format("{} on {}", here, grid);
+  path = coarse_path.empty() ? level : coarse_path + "; " + level;
+  return r;
+}
+
+KinsolResult reduced_from_dynamic(const DaeSystem& reduced, const KinsolResult& dynamic, const std::string& dynamic_path,
+                                  const KinsolOptions& kopt, double t0, std::string& path) {
+  std::string red_path;
+  KinsolResult r = steady_solve(reduced, dynamic.y, kopt, t0, &red_path);
+  add_stats(r.stats, dynamic.stats);
+  path = fmt::format("dynamic form: {}; reduced form from it: {}", dynamic_path, red_path);
+  return r;
+}
+
 void finish_transient(const Case& c, const DaeSystem& sys, const IdaResult& r, bool arrested, bool steady,
                       const KinsolOptions& kopt, std::vector<double>& y, RunOutput& out, std::string& path,
                       SolverStats& kin_stats, double& dw, double& dlng) {

@@ -26,6 +26,21 @@ IdaOptions ida_options(Case& c, double t0);
 // IDA the level that the steady-state detector and IDA's tolerances guarantee.
 double residual_tolerance(const Case& c);
 
+// Adds the counts and times of b to a.
+void add_stats(SolverStats& a, const SolverStats& b);
+
+// The last level of a sequenced steady solve: from the prolonged coarse solution `start`, falling
+// back to the scene's estimate when that start fails (only if there was a coarse level); adds the
+// coarse levels' statistics and writes the path ("<coarse path>; <this level> on <grid>").
+KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start, const std::vector<double>& estimate,
+                              const KinsolOptions& kopt, double t0, const std::string& coarse_path,
+                              const SolverStats& coarse_stats, const std::string& grid, std::string& path);
+
+// The reduced form solved from the dynamic steady state `dynamic` (the forms differ at second
+// order; Newton on the reduced form's kink at mu = mu_s is harder from further away).
+KinsolResult reduced_from_dynamic(const DaeSystem& reduced, const KinsolResult& dynamic, const std::string& dynamic_path,
+                                  const KinsolOptions& kopt, double t0, std::string& path);
+
 // The end of a transient run: sets out.state ("arrested", "steady", "transient") and the solve
 // path; for transient-to-steady, refuses a run that did not reach the detector and polishes the
 // state with KINSOL when solver.polish is set (y replaced; the largest changes of w, in units of

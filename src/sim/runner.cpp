@@ -49,22 +49,8 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
       y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i], true);
     }
   }
-  std::string here;
-  KinsolResult r;
-  try {
-    r = steady_solve(model, y0, kopt, model.spec().material.t0, &here);
-  } catch (const SolverError&) {
-    if (coarse_path.empty()) throw;
-    // the interpolated coarse solution was a worse start than the estimate: start again from it
-    r = steady_solve(model, scene.y0, kopt, model.spec().material.t0, &here);
-    here = "sequenced start failed; " + here;
-  }
-  r.stats.newton_iters += coarse_stats.newton_iters;
-  r.stats.residual_evals += coarse_stats.residual_evals;
-  r.stats.jacobian_evals += coarse_stats.jacobian_evals;
-  path = coarse_path.empty() ? fmt::format("{} on {} cells", here, n)
-                             : fmt::format("{}; {} on {} cells", coarse_path, here, n);
-  return r;
+  return detail::finish_sequenced(model, y0, scene.y0, kopt, model.spec().material.t0, coarse_path, coarse_stats,
+                                  fmt::format("{} cells", n), path);
 }
 
 }  // namespace
@@ -97,13 +83,9 @@ RunOutput run_case(Case& c) {
       Case cd = c.with("case.form=dynamic");
       const SceneSetup sd = build_scene(cd);
       const AntiPlaneModel md(sd.spec);
-      std::string dyn_path, red_path;
+      std::string dyn_path;
       const KinsolResult rd = steady_sequenced(cd, sd, md, kopt, dyn_path);
-      r = steady_solve(model, rd.y, kopt, mat.t0, &red_path);
-      r.stats.newton_iters += rd.stats.newton_iters;
-      r.stats.residual_evals += rd.stats.residual_evals;
-      r.stats.jacobian_evals += rd.stats.jacobian_evals;
-      path = fmt::format("dynamic form: {}; reduced form from it: {}", dyn_path, red_path);
+      r = detail::reduced_from_dynamic(model, rd, dyn_path, kopt, mat.t0, path);
     } else {
       r = steady_sequenced(c, scene, model, kopt, path);
     }

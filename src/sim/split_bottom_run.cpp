@@ -89,23 +89,8 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
     if (coarse_probes && nr % 2 == 0 && nz % 2 == 0) *coarse_probes = probe_values(sc, mc, rc.y);
     y0 = prolong(mc, rc.y, model);
   }
-  std::string here;
-  KinsolResult r;
-  try {
-    r = steady_solve(model, y0, kopt, model.spec().material.t0, &here);
-  } catch (const SolverError&) {
-    if (coarse_path.empty()) throw;
-    r = steady_solve(model, setup.y0, kopt, model.spec().material.t0, &here);
-    here = "sequenced start failed; " + here;
-  }
-  r.stats.newton_iters += coarse_stats.newton_iters;
-  r.stats.residual_evals += coarse_stats.residual_evals;
-  r.stats.jacobian_evals += coarse_stats.jacobian_evals;
-  r.stats.linear_setups += coarse_stats.linear_setups;
-  r.stats.wall_seconds += coarse_stats.wall_seconds;
-  const std::string level = fmt::format("{} on {}x{}", here, model.nx(), model.ny());
-  path = coarse_path.empty() ? level : coarse_path + "; " + level;
-  return r;
+  return detail::finish_sequenced(model, y0, setup.y0, kopt, model.spec().material.t0, coarse_path, coarse_stats,
+                                  fmt::format("{}x{}", model.nx(), model.ny()), path);
 }
 
 struct Diag2D {
@@ -181,11 +166,9 @@ RunOutput run_split_bottom(Case& c) {
       Case cd = c.with("case.form=dynamic");
       const SplitBottomSetup sd = build_split_bottom(cd);
       const AntiPlaneModel2D md(sd.spec);
-      std::string dyn_path, red_path;
+      std::string dyn_path;
       const KinsolResult rd = steady_2d(cd, sd, md, kopt, dyn_path);
-      r = steady_solve(model, rd.y, kopt, mat.t0, &red_path);
-      r.stats.newton_iters += rd.stats.newton_iters;
-      path = fmt::format("dynamic form: {}; reduced form from it: {}", dyn_path, red_path);
+      r = detail::reduced_from_dynamic(model, rd, dyn_path, kopt, mat.t0, path);
     } else {
       r = steady_2d(c, setup, model, kopt, path, &coarse_probe_values);
     }
