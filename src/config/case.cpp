@@ -269,6 +269,13 @@ void Case::set_from_toml(const void* tbl_ptr) {
     if (!sec)
       throw InputError(fmt::format("case file: top-level key '{}' is not a section; keys live in sections "
                                    "such as [material] or [grid]", section_name));
+    bool known_section = false;
+    for (const auto& ki : case_schema())
+      if (ki.key.rfind(section_name + ".", 0) == 0) known_section = true;
+    if (!known_section)
+      throw InputError(fmt::format("case file: unknown section [{}] (sections: case, material, gravity, geometry, "
+                                   "drive, pressure, fluidity, grid, initial, solver, output, check, series)",
+                                   section_name));
     for (auto&& [key, node] : *sec) {
       const std::string full = section_name + "." + std::string(key.str());
       const KeyInfo* k = nullptr;

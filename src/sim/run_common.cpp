@@ -32,7 +32,7 @@ nlohmann::json stats_json(const SolverStats& s) {
           {"convergence_fails", s.convergence_fails}, {"wall_seconds", s.wall_seconds}};
 }
 
-KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log_g) {
+KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log_g, const std::vector<double>* y0) {
   KinsolOptions kopt;
   kopt.ftol = c.number("solver.ftol");
   const long max_iters = c.integer("solver.max_iters");
@@ -42,6 +42,7 @@ KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log
   const double arrest_ratio = c.number("solver.arrest_ratio");
   if (!(arrest_ratio > 0.0 && arrest_ratio < 1.0)) throw InputError("solver.arrest_ratio must lie in (0, 1)");
   arrest_log_g = std::log(arrest_ratio * g_nominal);
+  if (y0 && !y0->empty()) arrest_log_g = std::min(arrest_log_g, max_log_g(*y0) - std::log(1e3));
   const double a = arrest_log_g;
   kopt.collapsed = [a](const std::vector<double>& yy) { return max_log_g(yy) < a; };
   return kopt;

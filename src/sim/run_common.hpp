@@ -18,8 +18,11 @@ double steady_measure(const double* yp, long size, double t0);
 bool all_finite(const std::vector<double>& v);
 nlohmann::json stats_json(const SolverStats& s);
 
-// KINSOL options from the case, with the collapse test for ln g below log(arrest_ratio g_nominal).
-KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log_g);
+// KINSOL options from the case, with the collapse test for ln g below the arrest level: log of
+// arrest_ratio g_nominal, but at least three decades below the largest ln g of the initial state
+// y0 (when given), so that a tiny seed fluidity is not taken for an arrest before it can grow.
+KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log_g,
+                             const std::vector<double>* y0 = nullptr);
 // IDA options from the case (resolves solver.t_end); t0 sets the default output times.
 IdaOptions ida_options(Case& c, double t0);
 // Residual tolerance of a final state: solver.ftol, or for an unpolished steady state found by

@@ -65,7 +65,7 @@ RunOutput run_case(Case& c) {
   const std::string mode = c.str("case.mode");
 
   double arrest_log_g = 0.0;
-  const KinsolOptions kopt = detail::kinsol_options(c, scene.g_nominal, arrest_log_g);
+  const KinsolOptions kopt = detail::kinsol_options(c, scene.g_nominal, arrest_log_g, &scene.y0);
 
   RunOutput out;
   std::vector<double> y;

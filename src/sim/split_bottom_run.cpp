@@ -151,7 +151,7 @@ RunOutput run_split_bottom(Case& c) {
   const int nc = model.cells();
   const std::string mode = c.str("case.mode");
   double arrest_log_g = 0.0;
-  const KinsolOptions kopt = detail::kinsol_options(c, setup.g_nominal, arrest_log_g);
+  const KinsolOptions kopt = detail::kinsol_options(c, setup.g_nominal, arrest_log_g, &setup.y0);
 
   RunOutput out;
   ResultData& data = out.data;
