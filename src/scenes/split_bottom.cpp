@@ -115,7 +115,8 @@ SplitBottomSetup build_split_bottom(Case& c) {
     for (int i = 0; i < ax.n(); ++i) {
       const int cidx = i + ax.n() * j;
       const double r = ax.centres()[i];
-      out.y0[AntiPlaneModel2D::iw(cidx)] = kind == "uniform" ? 0.0 : out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
+      // w is algebraic (IDACalcIC recomputes it), but a start that meets the walls helps its Newton
+      out.y0[AntiPlaneModel2D::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
       out.y0[AntiPlaneModel2D::iu(cidx)] = std::log(g0);
     }
 
