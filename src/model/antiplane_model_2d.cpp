@@ -57,66 +57,47 @@ AntiPlaneModel2D::AntiPlaneModel2D(AntiPlane2DSpec spec)
     return (std::pow(b, k + 1) - std::pow(a, k + 1)) / (k + 1);
   };
   cell_faces_.assign(nc_, {-1, -1, -1, -1});
-  // x faces
+  // One face between cells L (low side) and R (high side), either of them -1 at a boundary, whose
+  // boundary conditions come from `w_bc`, `g_bc` there; `slot_lo`/`slot_hi` are the positions of the
+  // face among the faces of R and of L (W, E, S, N = 0, 1, 2, 3).
+  auto add_face = [&](int dir, int L, int R, double dL, double dR, double G, double ag, double trac,
+                      const VelocityBC* w_bc, const FluidityBC* g_bc, int slot_lo, int slot_hi) {
+    Face F;
+    F.dir = dir;
+    F.L = L;
+    F.R = R;
+    F.dL = dL;
+    F.dR = dR;
+    F.G = G;
+    F.ag = ag;
+    F.trac = trac;
+    F.wbc = w_bc;
+    F.gbc = g_bc;
+    const int id = static_cast<int>(faces_.size());
+    faces_.push_back(F);
+    if (L >= 0) cell_faces_[L][slot_hi] = id;
+    if (R >= 0) cell_faces_[R][slot_lo] = id;
+  };
+  // x faces: factors r_f^3 dy, r_f dy, r_f^2 dy (or dy)
   for (int j = 0; j < ny_; ++j) {
     const double dy = yf[j + 1] - yf[j];
     for (int f = 0; f <= nx_; ++f) {
-      Face F;
-      F.dir = 0;
       const double r = xf[f];
-      F.G = (axi ? r * r * r : 1.0) * dy;
-      F.ag = (axi ? r : 1.0) * dy;
-      F.trac = (axi ? r * r : 1.0) * dy;
-      if (f > 0) {
-        F.L = cell(f - 1, j);
-        F.dL = xf[f] - xc[f - 1];
-      }
-      if (f < nx_) {
-        F.R = cell(f, j);
-        F.dR = xc[f] - xf[f];
-      }
-      if (f == 0) {
-        F.wbc = &spec_.w_xlo[j];
-        F.gbc = &spec_.g_xlo[j];
-      }
-      if (f == nx_) {
-        F.wbc = &spec_.w_xhi[j];
-        F.gbc = &spec_.g_xhi[j];
-      }
-      const int id = static_cast<int>(faces_.size());
-      faces_.push_back(F);
-      if (F.L >= 0) cell_faces_[F.L][1] = id;
-      if (F.R >= 0) cell_faces_[F.R][0] = id;
+      const bool lo = f == 0, hi = f == nx_;
+      add_face(0, lo ? -1 : cell(f - 1, j), hi ? -1 : cell(f, j), lo ? 0.0 : xf[f] - xc[f - 1],
+               hi ? 0.0 : xc[f] - xf[f], (axi ? r * r * r : 1.0) * dy, (axi ? r : 1.0) * dy, (axi ? r * r : 1.0) * dy,
+               lo ? &spec_.w_xlo[j] : hi ? &spec_.w_xhi[j] : nullptr,
+               lo ? &spec_.g_xlo[j] : hi ? &spec_.g_xhi[j] : nullptr, 0, 1);
     }
   }
-  // y faces
+  // y faces: factors int r^3 dr, int r dr, int r^2 dr (or dx)
   for (int f = 0; f <= ny_; ++f) {
     for (int i = 0; i < nx_; ++i) {
-      Face F;
-      F.dir = 1;
-      F.G = rint(i, 3);
-      F.ag = rint(i, 1);
-      F.trac = rint(i, 2);
-      if (f > 0) {
-        F.L = cell(i, f - 1);
-        F.dL = yf[f] - yc[f - 1];
-      }
-      if (f < ny_) {
-        F.R = cell(i, f);
-        F.dR = yc[f] - yf[f];
-      }
-      if (f == 0) {
-        F.wbc = &spec_.w_ylo[i];
-        F.gbc = &spec_.g_ylo[i];
-      }
-      if (f == ny_) {
-        F.wbc = &spec_.w_yhi[i];
-        F.gbc = &spec_.g_yhi[i];
-      }
-      const int id = static_cast<int>(faces_.size());
-      faces_.push_back(F);
-      if (F.L >= 0) cell_faces_[F.L][3] = id;
-      if (F.R >= 0) cell_faces_[F.R][2] = id;
+      const bool lo = f == 0, hi = f == ny_;
+      add_face(1, lo ? -1 : cell(i, f - 1), hi ? -1 : cell(i, f), lo ? 0.0 : yf[f] - yc[f - 1],
+               hi ? 0.0 : yc[f] - yf[f], rint(i, 3), rint(i, 1), rint(i, 2),
+               lo ? &spec_.w_ylo[i] : hi ? &spec_.w_yhi[i] : nullptr,
+               lo ? &spec_.g_ylo[i] : hi ? &spec_.g_yhi[i] : nullptr, 2, 3);
     }
   }
   Vg_.resize(nc_);

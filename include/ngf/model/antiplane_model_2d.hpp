@@ -33,6 +33,9 @@ struct AntiPlane2DSpec {
 class AntiPlaneModel2D final : public DaeSystem {
  public:
   explicit AntiPlaneModel2D(AntiPlane2DSpec spec);
+  // faces point into the model's own spec: not copyable or movable
+  AntiPlaneModel2D(const AntiPlaneModel2D&) = delete;
+  AntiPlaneModel2D& operator=(const AntiPlaneModel2D&) = delete;
 
   long size() const override { return 2L * nc_; }
   int lower_bandwidth() const override { return -1; }
