@@ -128,6 +128,9 @@ std::vector<KeyInfo> make_schema() {
       {"solver.reduced_start", KeyType::string, std::string("dynamic"), "",
        "first guess of a reduced-form solve: dynamic = the dynamic steady state (the forms differ at second "
        "order), estimate = the local-rheology estimate", {}, {"dynamic", "estimate"}, {}},
+      {"solver.steady_method", KeyType::string, std::string("auto"), "",
+       "steady solver: auto = exact Newton, pseudo-transient continuation if Newton fails; newton = Newton only; "
+       "ptc = pseudo-transient continuation from the first guess, then Newton", {}, {"auto", "newton", "ptc"}, {}},
       {"solver.sequencing", KeyType::boolean, true, "",
        "steady solves on more than 100 cells start from the solution on a 4 times coarser grid (recursively)", {}, {}, {}},
       {"solver.mu_eps", KeyType::number, 1e-9, "", "stress-ratio regularisation: mu = sqrt((gdot/g)^2 + mu_eps^2)", {}, {}, {}},

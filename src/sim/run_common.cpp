@@ -39,6 +39,10 @@ KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log
   if (!(kopt.ftol > 0.0 && kopt.ftol < 1.0)) throw InputError("solver.ftol must lie in (0, 1)");
   if (max_iters < 1 || max_iters > 100000) throw InputError("solver.max_iters must lie in [1, 100000]");
   kopt.max_iters = static_cast<int>(max_iters);
+  const std::string method = c.str("solver.steady_method");
+  kopt.method = method == "newton" ? KinsolOptions::Method::newton
+              : method == "ptc"    ? KinsolOptions::Method::ptc
+                                   : KinsolOptions::Method::automatic;
   const double arrest_ratio = c.number("solver.arrest_ratio");
   if (!(arrest_ratio > 0.0 && arrest_ratio < 1.0)) throw InputError("solver.arrest_ratio must lie in (0, 1)");
   arrest_log_g = std::log(arrest_ratio * g_nominal);

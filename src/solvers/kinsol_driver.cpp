@@ -146,12 +146,22 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   };
   // The direct attempt gets a bounded number of iterations: from a usable guess exact Newton
   // converges in far fewer, and a failing attempt should not cost more than the continuation.
-  KinsolOptions first = opt;
-  first.max_iters = std::min(opt.max_iters, 25);
-  KinsolResult direct = kinsol_solve(sys, y0, first);
-  if (direct.converged) {
-    if (path) *path = "newton";
-    return direct;
+  KinsolResult direct;
+  if (opt.method != KinsolOptions::Method::ptc) {
+    KinsolOptions first = opt;
+    if (opt.method == KinsolOptions::Method::automatic) first.max_iters = std::min(opt.max_iters, 25);
+    direct = kinsol_solve(sys, y0, first);
+    if (direct.converged) {
+      if (path) *path = "newton";
+      return direct;
+    }
+    if (opt.method == KinsolOptions::Method::newton)
+      throw SolverError(fmt::format("Newton did not converge (flag {}, residual {:.3g} after {} iterations; "
+                                    "solver.steady_method = \"newton\" has no fallback)",
+                                    direct.flag, direct.residual_norm, direct.stats.newton_iters),
+                        direct.flag, 0.0,
+                        "use solver.steady_method = \"auto\" (pseudo-transient continuation as the fallback), "
+                        "grid sequencing, or mode = \"transient-to-steady\"");
   }
   // Pseudo-transient continuation along the system's time derivative (for a steady-only form,
   // a pseudo-time the system provides for this purpose).
@@ -191,14 +201,20 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
       add(total, fin.stats);
       if (fin.converged) {
         fin.stats = total;
-        if (path) *path = fmt::format("newton failed; pseudo-transient continuation ({} steps) + newton", step + 1);
+        if (path)
+          *path = fmt::format("{}pseudo-transient continuation ({} steps) + newton",
+                              opt.method == KinsolOptions::Method::ptc ? "" : "newton failed; ", step + 1);
         return fin;
       }
     }
   }
-  throw SolverError(fmt::format("no steady state found: Newton failed (flag {}, residual {:.3g}) and "
-                                "pseudo-transient continuation stalled after {} steps (residual {:.3g} from {:.3g})",
-                                direct.flag, direct.residual_norm, step, r_old, r_start),
+  const std::string first_try = opt.method == KinsolOptions::Method::ptc
+                                    ? std::string("")
+                                    : fmt::format("Newton failed (flag {}, residual {:.3g}) and ", direct.flag,
+                                                  direct.residual_norm);
+  throw SolverError(fmt::format("no steady state found: {}pseudo-transient continuation stalled after {} steps "
+                                "(residual {:.3g} from {:.3g})",
+                                first_try, step, r_old, r_start),
                     direct.flag, 0.0,
                     "try mode = \"transient-to-steady\" to follow the evolution (it also shows whether the "
                     "scene arrests), a coarser or less stretched grid, or a different initial state");

@@ -22,6 +22,9 @@ struct KinsolOptions {
   // Optional: true when a state has collapsed to the no-flow solution (g -> 0); pseudo-transient
   // continuation stops there with a SolverError saying so.
   std::function<bool(const std::vector<double>&)> collapsed;
+  // steady_solve: Newton first, continuation as the fallback (auto); Newton only; continuation
+  // from the first guess.
+  enum class Method { automatic, newton, ptc } method = Method::automatic;
 };
 
 struct KinsolResult {
