@@ -55,6 +55,7 @@ add_library(ngf_core STATIC
   src/sim/split_bottom_run.cpp
   src/sim/run_common.cpp
   src/sim/bench.cpp
+  src/sim/work_precision.cpp
   src/sim/band_fit.cpp
 )
 target_include_directories(ngf_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)

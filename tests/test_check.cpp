@@ -144,7 +144,9 @@ TEST(Check, EveryShippedCaseIdaAgreesWithKinsol) {
     EXPECT_TRUE(r.json["ida_vs_kinsol"]["pass"].get<bool>());
     EXPECT_LT(jd(r.json, "ida_vs_kinsol", "max_dw_over_w_wall"), 1e-6);
     EXPECT_LT(jd(r.json, "ida_vs_kinsol", "max_dg_over_max_g"), 1e-6);
-    if (r.json["stability"]["ran"].get<bool>()) EXPECT_TRUE(r.json["stability"]["returned"].get<bool>());
+    if (r.json["stability"]["ran"].get<bool>()) {
+      EXPECT_TRUE(r.json["stability"]["returned"].get<bool>());
+    }
   }
 }
 

@@ -111,6 +111,15 @@ int main(int argc, char** argv) {
   bench->add_flag("--sbsc", bench_sbsc, "accuracy per cost of the steady split-bottom solve (H = 50 mm) instead");
   bench->add_option("--sbsc-case", sbsc_case, "split-bottom case for --sbsc")->capture_default_str();
   bench->add_option("--sbsc-reference", sbsc_ref, "cached reference for --sbsc")->capture_default_str();
+  bool bench_wp = false, bench_smoke = false, bench_plot = true;
+  ngf::WorkPrecisionOptions wp;
+  bench->add_flag("--wp", bench_wp,
+                  "work-precision study of every single-run case: steady grid sweep per strategy, solver controls, "
+                  "transient rtol sweep (CSV, tables, PNG diagrams)");
+  bench->add_option("--out", wp.out_dir, "--wp: output directory (references are cached there)")->capture_default_str();
+  bench->add_option("--only", wp.only, "--wp: case names (file stems) to study")->take_all();
+  bench->add_flag("--smoke", bench_smoke, "--wp: tiny grids and sweeps (a test of the benchmark, not a benchmark)");
+  bench->add_flag("!--no-plot", bench_plot, "--wp: do not draw the PNG diagrams");
 
   try {
     app.parse(argc, argv);
@@ -142,6 +151,24 @@ int main(int argc, char** argv) {
       std::cout << (drawn ? fmt::format("  figure: {}\n", png)
                           : fmt::format("  figure: not drawn here; run scripts/plot_check.py {}/check_fields.h5\n", dir));
       return rep.passed ? 0 : ngf::exit_check_failed;
+    }
+    if (*bench && bench_wp) {
+      wp.cases_dir = cases_dir;
+      wp.smoke = bench_smoke;
+      if (bench->count("--repeats") > 0) wp.repeats = repeats;
+      else if (bench_smoke) wp.repeats = 1;
+      const int rc = ngf::run_work_precision(wp);
+      // PNG diagrams by scripts/plot_bench.py with Debian's python3 (numpy, matplotlib)
+      const std::filesystem::path script = std::filesystem::path(NGF_SOURCE_DIR) / "scripts" / "plot_bench.py";
+      bool drawn = false;
+      if (bench_plot && std::filesystem::exists(script) && std::filesystem::exists("/usr/bin/python3")) {
+        const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + wp.out_dir + "' > /dev/null 2>&1";
+        drawn = std::system(cmd.c_str()) == 0;
+      }
+      if (bench_plot)
+        std::cout << (drawn ? fmt::format("figures: {}/wp_*.png\n", wp.out_dir)
+                            : fmt::format("figures: not drawn here; run scripts/plot_bench.py {}\n", wp.out_dir));
+      return rc;
     }
     if (*bench && bench_sbsc)
       return ngf::run_bench_sbsc(sbsc_case, csv == "out/bench/bench_1d.csv" ? "out/bench/bench_sbsc.csv" : csv, sbsc_ref, repeats);

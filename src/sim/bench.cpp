@@ -123,7 +123,7 @@ int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, co
   std::string csv = "grid,min_wall_s,floor_s,ratio_to_floor,max_probe_error,max_probe_error_richardson\n";
   std::cout << fmt::format("{:<9} {:>10} {:>10} {:>8} {:>12} {:>14}\n", "grid", "time ms", "floor ms", "x floor", "probe err",
                            "Richardson err");
-  for (const auto [nr, nz] : std::vector<std::pair<int, int>>{{40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}}) {
+  for (const auto& [nr, nz] : std::vector<std::pair<int, int>>{{40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}}) {
     double best = INFINITY, err = 0.0, err_r = NAN;
     std::vector<double> y_final;
     for (int r = 0; r < repeats; ++r) {

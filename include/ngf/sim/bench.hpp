@@ -3,6 +3,7 @@
 // of the same Jacobian measured in the same run.
 #pragma once
 #include <string>
+#include <vector>
 
 namespace ngf {
 // Runs the benchmark on the shipped cases in `cases_dir`; prints a table, writes CSV to `csv_path`.
@@ -14,4 +15,18 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
 // provenance), wall time (minimum of `repeats`) and its multiple of one factorisation plus solve.
 int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, const std::string& reference_path,
                    int repeats);
-}
+
+// The work-precision benchmark (`ngf bench --wp`): for every single-run case in `cases_dir` (or
+// those named in `only`): a steady grid-refinement sweep per solver strategy against a cached
+// continuum reference, the strategies on one grid with their controls swept against the
+// converged discrete state, and an IDA rtol sweep against an rtol = 1e-10 run. Writes
+// wp_steady.csv, wp_solver.csv, wp_transient.csv and wp.md (tables) into `out_dir`.
+struct WorkPrecisionOptions {
+  std::string cases_dir = "cases";
+  std::string out_dir = "out/bench/wp";
+  int repeats = 3;
+  bool smoke = false;             // tiny grids and sweeps (CTest)
+  std::vector<std::string> only;  // case names (file stems); empty: all
+};
+int run_work_precision(const WorkPrecisionOptions& opt);
+}  // namespace ngf

@@ -51,5 +51,9 @@ Diagnostics diagnose(const SceneSetup& scene, const AntiPlaneModel& model, const
 // value is held, or extrapolated linearly when `extrapolate` is set.
 double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x,
                    bool extrapolate = false);
+// Bilinear interpolation of a cell field on a tensor grid (index i + nx j, xc and yc the centres)
+// at (x, y); outside the centres the value is extrapolated linearly when `extrapolate`, else held.
+double bilinear(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
+                double x, double y, bool extrapolate = false);
 
 }  // namespace ngf
