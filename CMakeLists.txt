@@ -4,14 +4,22 @@ project(ngf VERSION 0.1.0 LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+option(NGF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
+  if(NGF_SANITIZE)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo)  # line numbers in sanitizer reports
+  else()
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
 endif()
 
-option(NGF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Every ASan/UBSan finding is fatal (no "recover and go on"); float-cast-overflow (a double out of
+# an integer's range, NaN included, converted to it) is UB that -fsanitize=undefined leaves out.
+# The CI stage is scripts/test_sanitized.sh.
 if(NGF_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  set(NGF_SANITIZERS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all)
+  add_compile_options(${NGF_SANITIZERS} -fno-omit-frame-pointer)
+  add_link_options(${NGF_SANITIZERS})
 endif()
 
 # A missing dependency names the Debian package that provides it.
