@@ -6,6 +6,9 @@ reduced form; steady, transient-to-steady, transient), each checked for a verifi
 (exit 0) or a clean refusal (exit 2 input error, exit 3 solver error).
 Part 2: case-file fuzzing (mutated shipped case files through `ngf describe` and `ngf run`):
 only exit 0 with a verified result or exit 2 with a message is acceptable.
+Any other exit (a crash, a timeout, exit 1, a sanitizer's exit 99 under
+scripts/test_sanitized.sh) fails, and so does a sanitizer report on stderr whatever the exit
+code; the failure listing shows that stderr (the sanitizer report in full).
 
 Standard library only. Exit status 1 if any failure, else 0.
 
@@ -353,6 +356,42 @@ def run_cmd(cmd, timeout):
     return rc, err, time.monotonic() - t
 
 
+# A sanitized ngf (scripts/test_sanitized.sh: ASan + UBSan, exit code 99) reports on stderr.
+SANITIZER_MARKERS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", ": runtime error: ")
+
+
+def sanitizer_report(err):
+    """The sanitizer report in a run's stderr (list of lines, at most 80), or []."""
+    lines = err.splitlines()
+    for i, l in enumerate(lines):
+        if any(m in l for m in SANITIZER_MARKERS):
+            if i > 0 and lines[i - 1].startswith("====="):
+                i -= 1
+            return lines[i:i + 80]
+    return []
+
+
+def abnormal(rc, err, timeout, first, bad_exit):
+    """(problems, stderr lines to show) for a run whose exit is neither a result nor a clean
+    refusal (bad_exit: the problem for an unexpected exit code), or whose stderr holds a
+    sanitizer report whatever its exit code (then the report is shown in full)."""
+    report = sanitizer_report(err)
+    probs = []
+    if rc == "timeout":
+        probs.append("timeout after %g s" % timeout)
+    elif rc < 0:
+        probs.append("killed by signal %d (crash)" % -rc)
+    elif bad_exit:
+        probs.append(bad_exit)
+    if report:
+        summary = [l for l in report if l.startswith("SUMMARY:")]
+        probs.append("sanitizer: " + (summary[0] if summary else report[0]).strip())
+        return probs, report
+    if first:
+        probs.append("stderr: " + first)
+    return probs, err.rstrip().splitlines()[-20:]
+
+
 def shq(a):
     if a and all(c.isalnum() or c in "-_./=:+,@%" for c in a):
         return a
@@ -379,7 +418,7 @@ def stress_runs(args, runs, rows, fails, stats):
         cmd += ["--out", outdir]
         rc, err, dt = run_cmd(cmd, args.timeout)
         first = err.strip().splitlines()[0] if err.strip() else ""
-        probs, state, cat = [], "", ""
+        probs, state, cat, detail = [], "", "", []
         if rc == 0:
             probs, s = verify_success(outdir, o.get("case.mode"), o.get("case.form"))
             state = (s or {}).get("state", "")
@@ -394,14 +433,11 @@ def stress_runs(args, runs, rows, fails, stats):
                 probs.append("expected an input error (%s), got exit %d" % (tag[13:], rc))
         else:
             cat = "failure"
-            if rc == "timeout":
-                probs.append("timeout after %g s" % args.timeout)
-            elif rc < 0:
-                probs.append("killed by signal %d (crash)" % -rc)
-            else:
-                probs.append("unexpected exit code %s" % rc)
-            if first:
-                probs.append("stderr: " + first)
+            probs, detail = abnormal(rc, err, args.timeout, first, "unexpected exit code %s" % rc)
+        if cat != "failure" and sanitizer_report(err):
+            cat = "failure"
+            more, detail = abnormal(rc, err, args.timeout, first, None)
+            probs += more
         line = " ".join(shq(c) for c in cmd)
         if rc == 3 and o.get("case.mode") == "steady" and "no flowing steady state" in err:
             # cross-check the diagnosis: does IDA from the same start reach a flowing state?
@@ -420,7 +456,7 @@ def stress_runs(args, runs, rows, fails, stats):
                         "transient-to-steady from the same start reaches a verified flowing "
                         "steady state (max g %.3g 1/s): %s" % (i, xs.get("max_g_per_s", 0), line))
         if probs:
-            fails.append(("run %04d" % i, line, probs))
+            fails.append(("run %04d" % i, line, probs, detail))
             if stale and any("stale" in p for p in probs):
                 probs.append("(output dir held stale %s.h5/summary.json before the run)"
                              % CASE_NAME[variant])
@@ -505,7 +541,7 @@ def fuzz(args, n, seed, rows, fails, stats):
                 cmd += ["--out", outdir]
             rc, err, dt = run_cmd(cmd, args.timeout)
             first = err.strip().splitlines()[0] if err.strip() else ""
-            probs, state = [], ""
+            probs, state, detail = [], "", []
             if rc == 0:
                 cat = "ok"
                 if sub == "run":
@@ -524,14 +560,13 @@ def fuzz(args, n, seed, rows, fails, stats):
                 stats["fuzz_input"][prefix(msg)] = stats["fuzz_input"].get(prefix(msg), 0) + 1
             else:
                 cat = "failure"
-                if rc == "timeout":
-                    probs.append("timeout after %g s" % args.timeout)
-                elif rc < 0:
-                    probs.append("killed by signal %d (crash)" % -rc)
-                else:
-                    probs.append("exit %s (only 0 or 2 are acceptable for a mutated file)" % rc)
-                if first:
-                    probs.append("stderr: " + first)
+                probs, detail = abnormal(
+                    rc, err, args.timeout, first,
+                    "exit %s (only 0 or 2 are acceptable for a mutated file)" % rc)
+            if cat != "failure" and sanitizer_report(err):
+                cat = "failure"
+                more, detail = abnormal(rc, err, args.timeout, first, None)
+                probs += more
             line = " ".join(shq(c) for c in cmd)
             if rc == 0 and kind == "unknown_key" and sub == "run":
                 stats["notes"].append("fuzz %03d: %s accepted (exit 0) with an unknown key/section "
@@ -539,7 +574,7 @@ def fuzz(args, n, seed, rows, fails, stats):
                                       % (i, os.path.basename(path), line))
             if probs:
                 fails.append(("fuzz %03d %s (%s of %s)" % (i, sub, kind, os.path.basename(src)),
-                              line, probs))
+                              line, probs, detail))
             key = "%s %s" % (sub, cat)
             stats["fuzz"][key] = stats["fuzz"].get(key, 0) + 1
             rows.append({"part": "fuzz-" + sub, "id": "%03d" % i, "case": path,
@@ -611,9 +646,11 @@ def main():
     for n in stats["notes"]:
         print("  note (not a failure): " + n)
     print("  failures                       %d" % len(fails))
-    for what, line, probs in fails:
+    for what, line, probs, detail in fails:
         print("  FAIL %s: %s" % (what, "; ".join(probs)))
         print("       %s" % line)
+        for d in detail:
+            print("       | %s" % d)
     print("  csv: %s" % csvp)
     return 1 if fails else 0
 
