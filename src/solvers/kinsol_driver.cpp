@@ -167,8 +167,13 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   // a pseudo-time the system provides for this purpose).
   SolverStats total = direct.stats;
   std::vector<double> y = y0;
-  double dt = 0.1 * time_scale;
   double r_old = steady_residual_norm(sys, y);
+  // The first step is sized by the residual (switched evolution relaxation): the fluidity rows
+  // are relative rates, so ln g moves by about 0.1 per step at first. A fixed first step of
+  // 0.1 t0 from a start with rates ~1e10 (uniform g = 1e-12) asks Newton for a change of ln g
+  // by ~20, which it makes about one unit per iteration (the rates scale as 1/g).
+  const double dt0 = 0.1 * time_scale / std::max(1.0, std::isfinite(r_old) ? r_old : 1.0);
+  double dt = dt0;
   const double r_start = r_old;
   int step = 0;
   const int max_steps = 400;
@@ -176,12 +181,16 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   ptc.max_iters = 20;
   for (; step < max_steps; ++step) {
     ptc.dt = dt;
+    // A pseudo-time step need only be solved well relative to the residual it starts from: its
+    // terms are of that size (mu ~ 1e10 from g = 1e-12), so round-off alone keeps it above
+    // solver.ftol there. The final Newton solve below meets solver.ftol.
+    ptc.ftol = std::isfinite(r_old) ? std::max(opt.ftol, 1e-8 * r_old) : opt.ftol;
     ptc.y_ref = &y;
     KinsolResult r = kinsol_solve(sys, y, ptc);
     add(total, r.stats);
     if (!r.converged) {
       dt *= 0.25;
-      if (dt < 1e-12 * time_scale) break;
+      if (dt < 1e-11 * dt0) break;
       continue;
     }
     y = r.y;
