@@ -91,6 +91,13 @@ void AntiPlaneModel::differential_ids(double* id) const {
   }
 }
 
+void AntiPlaneModel::derivative_coefficients(double* c) const {
+  for (int i = 0; i < n_; ++i) {
+    c[iw(i)] = 0.0;
+    c[iu(i)] = spec_.material.t0;  // the reduced form's pseudo-time included
+  }
+}
+
 void AntiPlaneModel::unknown_scales(double* s) const {
   for (int i = 0; i < n_; ++i) {
     s[iw(i)] = spec_.w_scale;

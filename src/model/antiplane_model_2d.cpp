@@ -127,6 +127,13 @@ void AntiPlaneModel2D::differential_ids(double* id) const {
   }
 }
 
+void AntiPlaneModel2D::derivative_coefficients(double* c) const {
+  for (int k = 0; k < nc_; ++k) {
+    c[iw(k)] = 0.0;
+    c[iu(k)] = spec_.material.t0;  // the reduced form's pseudo-time included
+  }
+}
+
 void AntiPlaneModel2D::unknown_scales(double* s) const {
   for (int c = 0; c < nc_; ++c) {
     s[iw(c)] = spec_.w_scale;

@@ -19,6 +19,10 @@ namespace {
 struct IdaUser {
   const DaeSystem* sys;
   const detail::LinearAlgebra* la;
+  // Set while IDACalcIC runs: the Jacobian is then the one of its Newton iteration.
+  bool in_calc_ic = false;
+  const double* id = nullptr;
+  const double* coef = nullptr;
 };
 
 int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
@@ -34,6 +38,9 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
                  N_Vector, N_Vector, N_Vector) {
   try {
     const auto* U = static_cast<const IdaUser*>(user);
+    if (U->in_calc_ic)
+      return detail::fill_ic_jacobian(*U->sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J, U->la, U->id,
+                                      U->coef);
     return detail::fill_jacobian(*U->sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J, U->la);
   } catch (...) {
     return -1;
@@ -78,6 +85,8 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   if (!sys.is_transient()) throw InputError("this form has no time derivative: use mode = \"steady\"");
   detail::Context ctx;
   detail::Vector y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx), atol(n, ctx.ctx);
+  std::vector<double> coef(n);
+  sys.derivative_coefficients(coef.data());
   std::copy(y0.begin(), y0.end(), y.data());
   std::fill(yp.data(), yp.data() + n, 0.0);
   sys.differential_ids(id.data());
@@ -94,7 +103,7 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
   detail::check_flag(IDASVtolerances(mem, 0.0, atol.v), "IDASVtolerances");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
-  IdaUser user{&sys, &la};
+  IdaUser user{&sys, &la, false, id.data(), coef.data()};
   detail::check_flag(IDASetUserData(mem, &user), "IDASetUserData");
   detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");
   detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
@@ -111,7 +120,11 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
       t_ic = std::min(t, opt.t_end);
       break;
     }
+  // IDACalcIC's Newton iteration gets its own Jacobian (detail::fill_ic_jacobian); the first
+  // step of IDASolve sets up the linear solver afresh with the integration Jacobian.
+  user.in_calc_ic = true;
   int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, std::min(t_ic, opt.t_end));
+  user.in_calc_ic = false;
   if (flag < 0)
     throw SolverError(fmt::format("IDACalcIC could not find consistent initial values (flag {}; {})", flag, ida_message), flag,
                       0.0, "the initial state may be far from admissible; check initial.g");

@@ -96,12 +96,14 @@ class CsrSink final : public JacobianSink {
 };
 }  // namespace
 
-int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp,
-                  SUNMatrix A, const LinearAlgebra* la) {
+namespace {
+// Zeroes A (restoring the fixed pattern of a sparse matrix) and lets `fill` add the entries.
+template <class Fill>
+int fill_matrix(const DaeSystem& sys, SUNMatrix A, const LinearAlgebra* la, Fill&& fill) {
   if (SUNMatGetID(A) == SUNMATRIX_BAND) {
     SUNMatZero(A);
     BandSink sink(A);
-    return sys.jacobian(t, cj, y, yp, sink);
+    return fill(sink);
   }
   // SUNDIALS zeroes the whole sparse matrix, index arrays included, before calling us: restore
   // the fixed pattern every time (explicit zeros kept, so the symbolic factorisation stays valid).
@@ -115,7 +117,38 @@ int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, co
   std::copy(cl->begin(), cl->end(), idx);
   std::fill(SM_DATA_S(A), SM_DATA_S(A) + cl->size(), 0.0);
   CsrSink sink(A);
-  return sys.jacobian(t, cj, y, yp, sink);
+  return fill(sink);
+}
+
+// Forwards the entries of the columns that `drop` marks 0 and drops the others.
+class ColumnMaskSink final : public JacobianSink {
+ public:
+  ColumnMaskSink(JacobianSink& inner, const double* drop) : inner_(inner), drop_(drop) {}
+  void add(long row, long col, double value) override {
+    if (drop_[col] == 0.0) inner_.add(row, col, value);
+  }
+
+ private:
+  JacobianSink& inner_;
+  const double* drop_;
+};
+}  // namespace
+
+int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp,
+                  SUNMatrix A, const LinearAlgebra* la) {
+  return fill_matrix(sys, A, la, [&](JacobianSink& sink) { return sys.jacobian(t, cj, y, yp, sink); });
+}
+
+int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp, SUNMatrix A,
+                     const LinearAlgebra* la, const double* id, const double* coef) {
+  return fill_matrix(sys, A, la, [&](JacobianSink& sink) {
+    ColumnMaskSink algebraic(sink, id);
+    const int flag = sys.jacobian(t, 0.0, y, yp, algebraic);  // dF/dy, algebraic columns only
+    if (flag != 0) return flag;
+    for (long k = 0; k < sys.size(); ++k)
+      if (id[k] != 0.0) sink.add(k, k, cj * coef[k]);  // cj dF/dy' in the differential ones
+    return 0;
+  });
 }
 
 void check_flag(int flag, const char* call) {

@@ -49,6 +49,16 @@ struct LinearAlgebra {
 int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp,
                   SUNMatrix A, const LinearAlgebra* la = nullptr);
 
+// The Jacobian of IDACalcIC's Newton iteration for IDA_YA_YDP_INIT, which corrects the
+// algebraic y_a and the differential y'_d with y_d held (IDA updates y'_d by -cj times the
+// differential part of its Newton step): dF/dy in the algebraic columns and cj dF/dy' (from the
+// system's derivative coefficients `coef`) in the differential ones (`id` = 1). The iteration
+// matrix dF/dy + cj dF/dy' that IDA would use instead carries the spurious dF/dy_d, which
+// dominates where the fluidity rows are stiff (|dF/d ln g| = mu ~ 1e10 from g = 1e-12) unless
+// 1/cj is below t0/|dF/d ln g|: IDA's Newton then crawls or diverges.
+int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp, SUNMatrix A,
+                     const LinearAlgebra* la, const double* id, const double* coef);
+
 // Throws SolverError if a SUNDIALS set-up call failed.
 void check_flag(int flag, const char* call);
 

@@ -44,6 +44,7 @@ class AntiPlaneModel2D final : public DaeSystem {
   int residual(double t, const double* y, const double* yp, double* F) const override;
   int jacobian(double t, double cj, const double* y, const double* yp, JacobianSink& J) const override;
   void differential_ids(double* id) const override;
+  void derivative_coefficients(double* c) const override;
   void unknown_scales(double* s) const override;
   void residual_scales(double* s) const override;
   bool is_transient() const override { return spec_.form == Form::dynamic; }

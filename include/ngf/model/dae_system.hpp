@@ -33,6 +33,10 @@ class DaeSystem {
   }
   // 1 for differential unknowns, 0 for algebraic ones.
   virtual void differential_ids(double* id) const = 0;
+  // dF_k/dy'_k of every row (0 where a row does not depend on y'; a steady-only form reports
+  // its pseudo-time term). The residual must depend on y' only through these diagonal, constant
+  // coefficients: the Jacobian of IDACalcIC's Newton iteration is built from them.
+  virtual void derivative_coefficients(double* c) const = 0;
   // Typical magnitudes of the unknowns and of the residual entries (for tolerances and scaling).
   virtual void unknown_scales(double* s) const = 0;
   virtual void residual_scales(double* s) const = 0;
