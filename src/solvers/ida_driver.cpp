@@ -23,6 +23,8 @@ struct IdaUser {
   bool in_calc_ic = false;
   const double* id = nullptr;
   const double* coef = nullptr;
+  const double* scale = nullptr;  // the system's unknown scales
+  double tol = 0.0;               // rtol + atol
 };
 
 int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
@@ -45,6 +47,25 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
   } catch (...) {
     return -1;
   }
+}
+
+// Error weights: 1/((rtol + atol) scale_k) for the fluidity unknowns ln g (an absolute tolerance
+// on ln g, relative on g whatever the units of g) and 1/((rtol + atol) max(scale_k, |w_k|)) for
+// the velocities (algebraic): relative to the wall speed, and to the velocity itself where it is
+// faster. A start far more fluid than the steady state (a chute from g = 1e6 1/s) moves 1e6
+// times faster than the nominal speed, and a tolerance of rtol w_scale on it would ask for
+// relative accuracy 1e-12, below what the BDF steps can deliver (the error test fails at t = 0).
+int ida_weights(N_Vector y, N_Vector ewt, void* user) {
+  const auto* U = static_cast<const IdaUser*>(user);
+  const double* yy = N_VGetArrayPointer(y);
+  double* w = N_VGetArrayPointer(ewt);
+  const long n = N_VGetLength(y);
+  for (long k = 0; k < n; ++k) {
+    const double s = U->id[k] != 0.0 ? U->scale[k] : std::max(U->scale[k], std::abs(yy[k]));
+    if (!std::isfinite(s)) return -1;
+    w[k] = 1.0 / (U->tol * s);
+  }
+  return 0;
 }
 
 // Keeps IDA's last error message for the SolverError text instead of printing it.
@@ -84,27 +105,25 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   if (static_cast<long>(y0.size()) != n) throw SolverError("integrate: initial state has wrong size");
   if (!sys.is_transient()) throw InputError("this form has no time derivative: use mode = \"steady\"");
   detail::Context ctx;
-  detail::Vector y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx), atol(n, ctx.ctx);
-  std::vector<double> coef(n);
+  detail::Vector y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx);
+  std::vector<double> coef(n), scale(n);
   sys.derivative_coefficients(coef.data());
+  sys.unknown_scales(scale.data());
   std::copy(y0.begin(), y0.end(), y.data());
   std::fill(yp.data(), yp.data() + n, 0.0);
   sys.differential_ids(id.data());
-  // Error weights 1/((rtol + atol) scale_k) with IDA's own relative tolerance set to 0: on ln g
-  // this is a relative tolerance on g whatever the units of g (IDA's rtol |ln g| would depend
-  // on them), and w is held to rtol in units of the wall speed.
-  sys.unknown_scales(atol.data());
-  for (long k = 0; k < n; ++k) atol.data()[k] *= opt.rtol + opt.atol;
 
   IdaMem ida(ctx.ctx);
   void* mem = ida.mem;
   detail::check_flag(IDAInit(mem, ida_residual, 0.0, y.v, yp.v), "IDAInit");
   std::string ida_message;
   detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
-  detail::check_flag(IDASVtolerances(mem, 0.0, atol.v), "IDASVtolerances");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
-  IdaUser user{&sys, &la, false, id.data(), coef.data()};
+  IdaUser user{&sys, &la, false, id.data(), coef.data(), scale.data(), opt.rtol + opt.atol};
   detail::check_flag(IDASetUserData(mem, &user), "IDASetUserData");
+  // Error weights from ida_weights (IDA's own rtol |y| would make the tolerance on ln g depend on
+  // the units of g).
+  detail::check_flag(IDAWFtolerances(mem, ida_weights), "IDAWFtolerances");
   detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");
   detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
   detail::check_flag(IDASetId(mem, id.v), "IDASetId");
