@@ -242,11 +242,17 @@ SceneSetup build_scene(Case& c) {
   if (c.is_auto("initial.g")) c.resolve("initial.g", 1e-3 * out.g_nominal);
   const double g_init = c.number("initial.g");
   require(std::isfinite(g_init) && g_init > 0.0, fmt::format("initial.g = {}: must be positive (1/s)", g_init));
-  out.y0.resize(2 * n);
-  const std::vector<double> g_est = kind == "uniform" ? std::vector<double>(n, g_init) : creep_estimate(s, loc, out.g_nominal);
-  for (int i = 0; i < n; ++i) out.y0[AntiPlaneModel::iu(i)] = std::log(g_est[i]);
-  // velocities consistent with the initial fluidity, so that mu = tau/P from the start
-  AntiPlaneModel(s).solve_momentum(out.y0.data());
+  // velocities consistent with the fluidity, so that mu = tau/P from the start
+  const AntiPlaneModel model(s);
+  auto state = [&](const std::vector<double>& g) {
+    std::vector<double> y(2 * n);
+    for (int i = 0; i < n; ++i) y[AntiPlaneModel::iu(i)] = std::log(g[i]);
+    model.solve_momentum(y.data());
+    return y;
+  };
+  out.y_estimate = state(creep_estimate(s, loc, out.g_nominal));
+  out.y0 = kind == "uniform" ? state(std::vector<double>(n, g_init)) : out.y_estimate;
+  out.initial_desc = kind == "uniform" ? fmt::format("uniform g = {:.3g} 1/s", g_init) : "estimate";
 
   // probes
   out.probes = c.list("output.probes");

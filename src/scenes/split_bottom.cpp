@@ -107,18 +107,25 @@ SplitBottomSetup build_split_bottom(Case& c) {
   if (c.is_auto("initial.g")) c.resolve("initial.g", 1e-3 * out.g_nominal);
   std::string kind = c.str("initial.kind");
   if (kind == "auto") kind = c.str("case.mode") == "steady" ? "estimate" : "uniform";
-  const double g0 = kind == "uniform" ? c.number("initial.g") : 0.3 * out.g_nominal;
+  const double g_est = 0.3 * out.g_nominal;
+  const double g0 = kind == "uniform" ? c.number("initial.g") : g_est;
   require(std::isfinite(g0) && g0 > 0.0, "initial.g must be positive (1/s)");
-  out.y0.resize(2 * n);
   const double width = std::max(0.25 * out.H, 2.0 * m.d);
-  for (int j = 0; j < ay.n(); ++j)
-    for (int i = 0; i < ax.n(); ++i) {
-      const int cidx = i + ax.n() * j;
-      const double r = ax.centres()[i];
-      // w is algebraic (IDACalcIC recomputes it), but a start that meets the walls helps its Newton
-      out.y0[AntiPlaneModel2D::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
-      out.y0[AntiPlaneModel2D::iu(cidx)] = std::log(g0);
-    }
+  auto state = [&](double g) {
+    std::vector<double> y(2 * n);
+    for (int j = 0; j < ay.n(); ++j)
+      for (int i = 0; i < ax.n(); ++i) {
+        const int cidx = i + ax.n() * j;
+        const double r = ax.centres()[i];
+        // w is algebraic (IDACalcIC recomputes it), but a start that meets the walls helps its Newton
+        y[AntiPlaneModel2D::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
+        y[AntiPlaneModel2D::iu(cidx)] = std::log(g);
+      }
+    return y;
+  };
+  out.y_estimate = state(g_est);
+  out.y0 = kind == "uniform" ? state(g0) : out.y_estimate;
+  out.initial_desc = kind == "uniform" ? fmt::format("uniform g = {:.3g} 1/s", g0) : "estimate";
 
   const std::vector<double>& pr = c.list("output.probes");
   out.probes = pr.empty() ? std::vector<double>{0.5, 0.5, 0.8, 0.5, 0.8, 0.9, 1.0, 0.5} : pr;

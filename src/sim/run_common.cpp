@@ -100,18 +100,34 @@ void add_stats(SolverStats& a, const SolverStats& b) {
   a.wall_seconds += b.wall_seconds;
 }
 
-KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start, const std::vector<double>& estimate,
-                              const KinsolOptions& kopt, double t0, const std::string& coarse_path,
-                              const SolverStats& coarse_stats, const std::string& grid, std::string& path) {
+KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start,
+                              const std::vector<double>& first_guess, const std::vector<double>& estimate,
+                              const std::string& first_desc, const KinsolOptions& kopt, double t0,
+                              const std::string& coarse_path, const SolverStats& coarse_stats,
+                              const std::string& grid, std::string& path) {
+  const bool automatic = kopt.method == KinsolOptions::Method::automatic;
   std::string here;
   KinsolResult r;
   try {
     r = steady_solve(sys, start, kopt, t0, &here);
-  } catch (const SolverError&) {
-    if (coarse_path.empty()) throw;
-    // the prolonged coarse solution was a worse start than the estimate: start again from it
-    r = steady_solve(sys, estimate, kopt, t0, &here);
-    here = "sequenced start failed; " + here;
+  } catch (const SolverError& first) {
+    if (!coarse_path.empty()) {
+      // the prolonged coarse solution was a worse start than the scene's own: start again from it
+      r = steady_solve(sys, automatic ? estimate : first_guess, kopt, t0, &here);
+      here = "sequenced start failed; " + here;
+    } else {
+      // A given first guess far from the steady state (a uniform g decades off) can fail where
+      // the scene's estimate, built from the local rheology, does not: retry from it, and say so.
+      if (!automatic || first_desc == "estimate") throw;
+      try {
+        r = steady_solve(sys, estimate, kopt, t0, &here);
+      } catch (const SolverError& again) {
+        throw SolverError(fmt::format("{} from the scene's estimate; from the first guess ({}): {}", again.what(),
+                                      first_desc, first.what()),
+                          again.flag(), again.time(), again.advice());
+      }
+      here = fmt::format("first guess ({}) failed: {}; from the scene's estimate: {}", first_desc, first.what(), here);
+    }
   }
   add_stats(r.stats, coarse_stats);
   const std::string level = fmt::format("{} on {}", here, grid);

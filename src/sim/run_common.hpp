@@ -32,12 +32,18 @@ double residual_tolerance(const Case& c);
 // Adds the counts and times of b to a.
 void add_stats(SolverStats& a, const SolverStats& b);
 
-// The last level of a sequenced steady solve: from the prolonged coarse solution `start`, falling
-// back to the scene's estimate when that start fails (only if there was a coarse level); adds the
-// coarse levels' statistics and writes the path ("<coarse path>; <this level> on <grid>").
-KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start, const std::vector<double>& estimate,
-                              const KinsolOptions& kopt, double t0, const std::string& coarse_path,
-                              const SolverStats& coarse_stats, const std::string& grid, std::string& path);
+// One level of a sequenced steady solve, from `start`: the prolonged coarse solution when there
+// was a coarser level (`coarse_path` not empty), else the scene's first guess. A failing
+// prolonged start is retried from the first guess (solver.steady_method = "auto": from the
+// scene's estimate). On the coarsest level, with solver.steady_method = "auto", a first guess
+// that is not the estimate (`first_desc` says what it is, e.g. a uniform g) and fails is retried
+// from the estimate, and the path says so. Adds the coarse levels' statistics and writes the
+// path ("<coarse path>; <this level> on <grid>").
+KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start,
+                              const std::vector<double>& first_guess, const std::vector<double>& estimate,
+                              const std::string& first_desc, const KinsolOptions& kopt, double t0,
+                              const std::string& coarse_path, const SolverStats& coarse_stats,
+                              const std::string& grid, std::string& path);
 
 // The reduced form solved from the dynamic steady state `dynamic` (the forms differ at second
 // order; Newton on the reduced form's kink at mu = mu_s is harder from further away).

@@ -49,8 +49,8 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
       y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i], true);
     }
   }
-  return detail::finish_sequenced(model, y0, scene.y0, kopt, model.spec().material.t0, coarse_path, coarse_stats,
-                                  fmt::format("{} cells", n), path);
+  return detail::finish_sequenced(model, y0, scene.y0, scene.y_estimate, scene.initial_desc, kopt,
+                                  model.spec().material.t0, coarse_path, coarse_stats, fmt::format("{} cells", n), path);
 }
 
 }  // namespace

@@ -89,7 +89,8 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
     if (coarse_probes && nr % 2 == 0 && nz % 2 == 0) *coarse_probes = probe_values(sc, mc, rc.y);
     y0 = prolong(mc, rc.y, model);
   }
-  return detail::finish_sequenced(model, y0, setup.y0, kopt, model.spec().material.t0, coarse_path, coarse_stats,
+  return detail::finish_sequenced(model, y0, setup.y0, setup.y_estimate, setup.initial_desc, kopt,
+                                  model.spec().material.t0, coarse_path, coarse_stats,
                                   fmt::format("{}x{}", model.nx(), model.ny()), path);
 }
 

@@ -195,8 +195,8 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     }
     y = r.y;
     if (opt.collapsed && opt.collapsed(y))
-      throw SolverError(fmt::format("no flowing steady state: pseudo-transient continuation from the first guess "
-                                    "collapses towards g = 0 (after {} steps)", step + 1),
+      throw SolverError(fmt::format("no flowing steady state: pseudo-transient continuation collapses towards "
+                                    "g = 0 (after {} steps)", step + 1),
                         0, 0.0,
                         "the scene is below its flow onset (e.g. a chute thinner than H_stop); "
                         "mode = \"transient-to-steady\" shows the arrest in time");

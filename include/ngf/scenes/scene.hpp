@@ -19,6 +19,10 @@ struct SceneSetup {
   double w_wall_nominal = 1;  // velocity scale known before the solve
   double g_nominal = 1;       // fluidity scale of the drive (1/s)
   std::vector<double> y0;     // initial state (guess for a steady solve)
+  // The scene's estimate (initial.kind = "estimate"): local solution with non-local creep,
+  // velocities consistent with it. Equal to y0 unless initial.kind = "uniform".
+  std::vector<double> y_estimate;
+  std::string initial_desc;   // what y0 is, for the solve path ("uniform g = 1e-12 1/s")
   std::vector<double> probes; // probe positions (m)
 };
 

@@ -17,6 +17,8 @@ struct SplitBottomSetup {
   double R_S = 0, R_shaft = 0, R_out = 0, H = 0, split_width = 0, omega0 = 0, P_top = 0;
   double g_nominal = 1;        // fluidity scale of the drive (1/s)
   std::vector<double> y0;      // first guess / initial state
+  std::vector<double> y_estimate;  // the built-in guess (initial.kind = "estimate"); = y0 unless "uniform"
+  std::string initial_desc;    // what y0 is, for the solve path
   std::vector<double> probes;  // pairs (r/R_S, z/H)
 };
 
