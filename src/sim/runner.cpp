@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
+#include <string_view>
 #include <fmt/core.h>
 
 #include "ngf/errors.hpp"
@@ -53,6 +55,38 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
                                   model.spec().material.t0, coarse_path, coarse_stats, fmt::format("{} cells", n), path);
 }
 
+// Why a 1D scene has no flowing steady state, from what is known before any solve: the stress
+// ratio that momentum balance fixes for a stress or gravity drive, and a chute's H_stop.
+std::string onset_advice(const Case& c, const SceneSetup& scene, const std::string& fallback) {
+  const Material& m = scene.spec.material;
+  if (scene.scene == "chute") {
+    const double tan_theta = std::tan(c.number("geometry.theta_deg") * std::numbers::pi / 180.0);
+    if (tan_theta <= m.mu_s)
+      return fmt::format("tan(theta) = {:.4g} <= mu_s = {:.4g}: the stress ratio stays below yield in a layer of any "
+                         "thickness, g = 0 is the only steady state; tilt the chute beyond atan(mu_s) = {:.4g} deg",
+                         tan_theta, m.mu_s, std::atan(m.mu_s) * 180.0 / std::numbers::pi);
+    if (c.number("pressure.P_top") == 0.0 && scene.spec.g_lo.kind == FluidityBC::dirichlet && scene.spec.g_lo.value == 0.0) {
+      const double H = c.number("geometry.H");
+      const double H_stop = 0.5 * std::numbers::pi * m.A * m.d / std::sqrt(tan_theta - m.mu_s);
+      if (H < H_stop)
+        return fmt::format("H = {:.4g} m is below H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.4g} m: the layer "
+                           "arrests (g = 0 is the only steady state); a thicker layer or a steeper chute flows",
+                           H, H_stop);
+    }
+  }
+  const bool speed_driven = (scene.spec.w_lo.kind == VelocityBC::velocity && scene.spec.w_lo.value != 0.0) ||
+                            (scene.spec.w_hi.kind == VelocityBC::velocity && scene.spec.w_hi.value != 0.0);
+  if (!speed_driven) {
+    // the stress ratio follows from momentum balance alone
+    const LocalSolution loc = local_solution(scene.spec);
+    const double mu_max = *std::max_element(loc.mu.begin(), loc.mu.end());
+    if (mu_max <= m.mu_s)
+      return fmt::format("the stress ratio that the drive fixes is at most {:.4g} <= mu_s = {:.4g} everywhere: below "
+                         "yield, g = 0 is the only steady state; drive harder", mu_max, m.mu_s);
+  }
+  return fallback;
+}
+
 }  // namespace
 
 RunOutput run_case(Case& c) {
@@ -77,17 +111,23 @@ RunOutput run_case(Case& c) {
 
   if (mode == "steady") {
     KinsolResult r;
-    if (scene.spec.form == Form::reduced && c.str("solver.reduced_start") == "dynamic") {
-      // The reduced form's kink at mu = mu_s makes Newton harder than on the dynamic form; the
-      // dynamic steady state differs from the reduced one at second order: start from it.
-      Case cd = c.with("case.form=dynamic");
-      const SceneSetup sd = build_scene(cd);
-      const AntiPlaneModel md(sd.spec);
-      std::string dyn_path;
-      const KinsolResult rd = steady_sequenced(cd, sd, md, kopt, dyn_path);
-      r = detail::reduced_from_dynamic(model, rd, dyn_path, kopt, mat.t0, path);
-    } else {
-      r = steady_sequenced(c, scene, model, kopt, path);
+    try {
+      if (scene.spec.form == Form::reduced && c.str("solver.reduced_start") == "dynamic") {
+        // The reduced form's kink at mu = mu_s makes Newton harder than on the dynamic form; the
+        // dynamic steady state differs from the reduced one at second order: start from it.
+        Case cd = c.with("case.form=dynamic");
+        const SceneSetup sd = build_scene(cd);
+        const AntiPlaneModel md(sd.spec);
+        std::string dyn_path;
+        const KinsolResult rd = steady_sequenced(cd, sd, md, kopt, dyn_path);
+        r = detail::reduced_from_dynamic(model, rd, dyn_path, kopt, mat.t0, path);
+      } else {
+        r = steady_sequenced(c, scene, model, kopt, path);
+      }
+    } catch (const SolverError& e) {
+      if (std::string_view(e.what()).starts_with("no flowing steady state"))
+        throw SolverError(e.what(), e.flag(), e.time(), onset_advice(c, scene, e.advice()));
+      throw;
     }
     y = r.y;
     kin_stats = r.stats;
