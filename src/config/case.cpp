@@ -129,7 +129,8 @@ std::vector<KeyInfo> make_schema() {
        "first guess of a reduced-form solve: dynamic = the dynamic steady state (the forms differ at second "
        "order), estimate = the local-rheology estimate", {}, {"dynamic", "estimate"}, {}},
       {"solver.steady_method", KeyType::string, std::string("auto"), "",
-       "steady solver: auto = exact Newton, pseudo-transient continuation if Newton fails; newton = Newton only; "
+       "steady solver: auto = exact Newton, pseudo-transient continuation if Newton fails, and both again from the "
+       "scene's estimate if a uniform first guess (initial.kind = uniform) fails; newton = Newton only; "
        "ptc = pseudo-transient continuation from the first guess, then Newton", {}, {"auto", "newton", "ptc"}, {}},
       {"solver.sequencing", KeyType::boolean, true, "",
        "steady solves on more than 100 cells start from the solution on a 4 times coarser grid (recursively)", {}, {}, {}},
