@@ -14,7 +14,8 @@
 //     transient-to-steady ends in the default-start steady state to 1e-8. Formerly IDACalcIC
 //     failed (flag -4, -13) or the error test failed at t = 0 (flag -3).
 //  4. The consistent initial values IDACalcIC returns from g = 1e-12: (ln g)' = -R(y)/t0 with
-//     R the steady residual, and the system's derivative coefficients are those of its residual.
+//     R the steady residual; from the default starts F(y, y') = 0 to round-off; the system's
+//     derivative coefficients are those of its residual.
 //  5. Below flow onset (g = 0 the only steady state) a steady solve from a tiny uniform g fails
 //     with a SolverError that says so and why (H < H_stop, tan(theta) <= mu_s, stress ratio below
 //     yield); the transient ends arrested.
@@ -177,37 +178,74 @@ TEST(TransientFromExtremeFluidity, ConsistentStartAndTheSteadyState) {
 
 // ------------------------------------------------------------ 4. what IDACalcIC returns
 
+// The state and derivative IDACalcIC returns (the output at t = 0 of a short integration).
+struct Consistent {
+  std::vector<double> y, yp;
+};
+Consistent consistent_start(const DaeSystem& sys, const std::vector<double>& y0, double t0) {
+  IdaOptions opt;
+  opt.t_end = 1e-3 * t0;
+  opt.output_times = {0.0, opt.t_end};
+  Consistent c;
+  integrate(sys, y0, opt, [&](double t, const double* y, const double* yp) {
+    if (t == 0.0) {
+      c.y.assign(y, y + sys.size());
+      c.yp.assign(yp, yp + sys.size());
+    }
+  });
+  return c;
+}
+
+// Scaled residual max-norm of F(y, y') at the consistent start.
+double start_residual(const DaeSystem& sys, const Consistent& c) {
+  std::vector<double> F(sys.size()), scale(sys.size());
+  EXPECT_EQ(sys.residual(0.0, c.y.data(), c.yp.data(), F.data()), 0);
+  sys.residual_scales(scale.data());
+  double m = 0.0;
+  for (long k = 0; k < sys.size(); ++k) m = std::max(m, std::abs(F[k]) / scale[k]);
+  return m;
+}
+
 TEST(IdaCalcIc, ConsistentValuesFromATinyFluidity) {
   Case c = Case::load_file("cases/planar_shear_gravity.toml",
                            {"grid.n=20", "case.mode=\"transient\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
   const SceneSetup scene = build_scene(c);
   const AntiPlaneModel model(scene.spec);
-  IdaOptions opt;
-  opt.t_end = 1e-3;
-  opt.output_times = {0.0, 1e-3};
-  std::vector<double> y0, yp0;
-  const IdaResult r = integrate(model, scene.y0, opt, [&](double t, const double* y, const double* yp) {
-    if (t == 0.0) {
-      y0.assign(y, y + model.size());
-      yp0.assign(yp, yp + model.size());
-    }
-  });
-  ASSERT_EQ(y0.size(), static_cast<std::size_t>(model.size()));
-  std::vector<double> F(model.size()), scale(model.size());
-  ASSERT_EQ(model.residual(0.0, y0.data(), nullptr, F.data()), 0);  // the steady residual R(y)
-  model.residual_scales(scale.data());
   const double t0 = scene.spec.material.t0;
+  const Consistent s = consistent_start(model, scene.y0, t0);
+  ASSERT_EQ(s.y.size(), static_cast<std::size_t>(model.size()));
+  std::vector<double> R(model.size()), scale(model.size());
+  ASSERT_EQ(model.residual(0.0, s.y.data(), nullptr, R.data()), 0);  // the steady residual R(y)
+  model.residual_scales(scale.data());
   double rate_min = INFINITY;
   for (int i = 0; i < model.n(); ++i) {
     const long w = AntiPlaneModel::iw(i), u = AntiPlaneModel::iu(i);
-    EXPECT_EQ(y0[u], scene.y0[u]) << "ln g is the given initial state";
-    EXPECT_LT(std::abs(F[w]) / scale[w], 1e-10) << "momentum balance holds in cell " << i;
+    EXPECT_EQ(s.y[u], scene.y0[u]) << "ln g is the given initial state";
+    EXPECT_LT(std::abs(R[w]) / scale[w], 1e-10) << "momentum balance holds in cell " << i;
     // F = t0 (ln g)' + R: (ln g)' = -R / t0, here a growth rate ~1e10 / t0
-    EXPECT_LT(std::abs(t0 * yp0[u] + F[u]), 1e-8 * std::abs(F[u])) << "cell " << i;
-    rate_min = std::min(rate_min, t0 * yp0[u]);
+    EXPECT_LT(std::abs(t0 * s.yp[u] + R[u]), 1e-8 * std::abs(R[u])) << "cell " << i;
+    rate_min = std::min(rate_min, t0 * s.yp[u]);
   }
   EXPECT_GT(rate_min, 1e6) << "a fluidity 1e-12 grows at the rate mu = tau/P";
-  EXPECT_GE(r.t, 1e-3);
+}
+
+// From the default starts too IDACalcIC's values are consistent to round-off. (With IDA's own
+// iteration matrix its Newton test, on the size of the correction, passed with the fluidity
+// rows off by 1e-3 (split-bottom cell, 20 x 10) or 4e-6 (chute, 100 cells) in the scaled norm.)
+TEST(IdaCalcIc, ConsistentToRoundOffFromTheDefaultStart) {
+  {
+    Case c = Case::load_file("cases/chute.toml", {"grid.n=100", "case.mode=\"transient\""});
+    const SceneSetup scene = build_scene(c);
+    const AntiPlaneModel model(scene.spec);
+    EXPECT_LT(start_residual(model, consistent_start(model, scene.y0, scene.spec.material.t0)), 1e-12) << "chute";
+  }
+  {
+    Case c = Case::load_file("cases/split_bottom.toml", {"grid.nr=20", "grid.nz=10", "case.mode=\"transient\""});
+    const SplitBottomSetup setup = build_split_bottom(c);
+    const AntiPlaneModel2D model(setup.spec);
+    EXPECT_LT(start_residual(model, consistent_start(model, setup.y0, setup.spec.material.t0)), 1e-10)
+        << "split-bottom cell";
+  }
 }
 
 TEST(IdaCalcIc, DerivativeCoefficientsAreThoseOfTheResidual) {
