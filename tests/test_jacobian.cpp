@@ -60,7 +60,9 @@ double jacobian_error(const AntiPlaneModel& m, std::vector<double> y, double cj)
       const double err = std::abs(fd - J(r, k)) / (std::abs(fd) + 1e-6 * colmax + roundoff + 1e-300);
       EXPECT_LT(err, 1e-4) << "row " << r << " col " << k << " fd " << fd << " analytic " << J(r, k);
       worst = std::max(worst, err);
-      if (std::abs(r - k) > 3) EXPECT_EQ(J(r, k), 0.0) << "entry outside the band at " << r << "," << k;
+      if (std::abs(r - k) > 3) {
+        EXPECT_EQ(J(r, k), 0.0) << "entry outside the band at " << r << "," << k;
+      }
     }
   }
   return worst;

@@ -124,7 +124,7 @@ std::vector<KeyInfo> make_schema() {
       {"solver.max_steps", KeyType::integer, 100000L, "", "cap on IDA steps", {}, {}, {}},
       {"solver.ss_tol", KeyType::number, 1e-6, "",
        "steady-state detector: max over cells of |t0 dg/dt| / g below this ends a transient-to-steady run", {}, {}, {}},
-      {"solver.polish", KeyType::boolean, true, "", "polish the detected steady state with KINSOL", {}, {}, {}},
+      {"solver.polish", KeyType::boolean, true, "", "polish the detected steady state with KINSOL (without it the end state of IDA is accepted if its residual is within 2 ss_tol + rtol + atol: keep rtol at ss_tol / 10 or below)", {}, {}, {}},
       {"solver.reduced_start", KeyType::string, std::string("dynamic"), "",
        "first guess of a reduced-form solve: dynamic = the dynamic steady state (the forms differ at second "
        "order), estimate = the local-rheology estimate", {}, {"dynamic", "estimate"}, {}},

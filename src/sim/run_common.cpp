@@ -192,8 +192,15 @@ void verify_final_state(const Case& c, const DaeSystem& sys, const std::vector<d
   // `converged`: the final state passes the steady residual check (for a transient: its end
   // state happens to be steady; an arrested state never is).
   out.converged = out.state != "arrested" && res_norm <= res_tol;
-  if (out.state == "steady" && !out.converged)
-    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol));
+  if (out.state == "steady" && !out.converged) {
+    const bool unpolished = c.str("case.mode") == "transient-to-steady" && !c.flag("solver.polish");
+    throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm, res_tol), 0,
+                      t_final,
+                      unpolished ? "without the polish the detected state is accepted within 2 ss_tol + rtol + atol, and "
+                                   "IDA meets its tolerances in a weighted RMS norm only: set solver.rtol to ss_tol / 10 "
+                                   "or below, or solver.polish = true"
+                                 : "report this case");
+  }
   out.y = y;
 }
 

@@ -301,7 +301,7 @@ std::vector<Strategy> sweep_strategies(bool two_d, bool smoke) {
       {"kinsol", concat(k_steady, {"solver.sequencing=false", "solver.steady_method=\"auto\""}), 0},
       {"ptc", concat(k_steady, {"solver.sequencing=false", "solver.steady_method=\"ptc\""}), 0},
       {"ida+kinsol", ida_sets(1e-3, 1e-4, true), ida_limit},
-      {"ida", ida_sets(1e-8, 1e-8, false), ida_alone_limit},
+      {"ida", ida_sets(1e-8, 1e-9, false), ida_alone_limit},
   };
 }
 
@@ -482,7 +482,9 @@ void WorkPrecision::solver_study(const Study& st, const Plan& plan) {
     points.push_back({"ptc", "ftol", f, concat(k_steady, {"solver.sequencing=false", "solver.steady_method=\"ptc\"", ft})});
   }
   for (double ss : plan.ida_kinsol_ss) points.push_back({"ida+kinsol", "ss_tol", ss, ida_sets(ss, 1e-4, true)});
-  for (double ss : plan.ida_ss) points.push_back({"ida", "ss_tol", ss, ida_sets(ss, ss, false)});
+  // IDA alone: its own accuracy a decade below the steadiness threshold (the acceptance rule of an
+  // unpolished end state, 2 ss_tol + rtol + atol in the max-norm, needs the margin)
+  for (double ss : plan.ida_ss) points.push_back({"ida", "ss_tol", ss, ida_sets(ss, 0.1 * ss, false)});
   std::stable_sort(points.begin(), points.end(), [](const Point& a, const Point& b) { return a.strategy < b.strategy; });
   for (const auto& p : points) {
     const Solution sol = timed_run(st, concat(p.sets, g.sets()), opt_.repeats);
