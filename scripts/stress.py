@@ -1,9 +1,13 @@
 #!/usr/bin/python3
-"""Numerical stress suite for ngf (issue 5, first slice).
+"""Numerical stress suite for ngf (issue 5).
 
 Part 1: runs at parameter extremes (planar_shear, annular, chute, split_bottom; dynamic and
 reduced form; steady, transient-to-steady, transient), each checked for a verified result
 (exit 0) or a clean refusal (exit 2 input error, exit 3 solver error).
+Every k-th verified 1D steady solve (--xcheck-every, default 3) is checked independently: the
+same case integrated in time by IDA (transient-to-steady from the estimate, polished) must reach
+the same state (max g to 1e-6, probes w/w_wall to 1e-6 and ln g to 1e-5); a difference is a
+failure (a "converged" that is not the long-time limit).
 Part 2: case-file fuzzing (mutated shipped case files through `ngf describe` and `ngf run`):
 only exit 0 with a verified result or exit 2 with a message is acceptable.
 Any other exit (a crash, a timeout, exit 1, a sanitizer's exit 99 under
@@ -398,6 +402,48 @@ def shq(a):
     return "'" + a.replace("'", "'\\''") + "'"
 
 
+def cross_check(args, case, o, outdir, stats, i, line):
+    """An independent check of a verified steady solve: the same case integrated in time by IDA
+    (transient-to-steady from the scene's estimate, polished) must reach the same state. Both
+    verified and flowing but different: the steady solve reported a state that is not the
+    long-time limit (failure). The transient not reaching a verified state: a note."""
+    with open(os.path.join(outdir, "summary.json")) as f:
+        a = json.load(f)
+    xdir = outdir + "_xcheck"
+    shutil.rmtree(xdir, ignore_errors=True)
+    os.makedirs(xdir)
+    xo = dict(o, **{"case.mode": "transient-to-steady", "initial.kind": "estimate", "output.snapshots": False})
+    xcmd = [args.ngf, "run", case] + sum((["--set", "%s=%s" % (k, toml(v))] for k, v in xo.items()), []) + ["--out", xdir]
+    xrc, xerr, _ = run_cmd(xcmd, args.timeout)
+    stats["xcheck"]["run"] = stats["xcheck"].get("run", 0) + 1
+    xp, b = verify_success(xdir, "transient-to-steady") if xrc == 0 else (["exit %s" % xrc], None)
+    if xp or (b or {}).get("state") != "steady":
+        stats["xcheck"]["transient did not reach a verified steady state"] = \
+            stats["xcheck"].get("transient did not reach a verified steady state", 0) + 1
+        stats["notes"].append("run %04d: cross-check not possible, transient-to-steady: %s" %
+                              (i, "; ".join(xp) or (b or {}).get("state")))
+        shutil.rmtree(xdir, ignore_errors=True)
+        return []
+    probs = []
+
+    def rel(x, y):
+        return abs(x - y) / max(abs(x), abs(y), 1e-300)
+    if rel(a["max_g_per_s"], b["max_g_per_s"]) > 1e-6:
+        probs.append("steady solve and IDA's long-time limit differ: max g %.9g vs %.9g 1/s"
+                     % (a["max_g_per_s"], b["max_g_per_s"]))
+    for pa, pb in zip(a.get("probes", []), b.get("probes", [])):
+        dw = abs(pa["w_norm"] - pb["w_norm"])
+        dlg = abs(math.log(pa["g_per_s"]) - math.log(pb["g_per_s"])) if pa["g_per_s"] > 0 and pb["g_per_s"] > 0 else 0.0
+        if dw > 1e-6 or dlg > 1e-5:
+            probs.append("steady solve and IDA's long-time limit differ at a probe: w/w_wall %.9g vs %.9g, "
+                         "g %.6g vs %.6g 1/s" % (pa["w_norm"], pb["w_norm"], pa["g_per_s"], pb["g_per_s"]))
+            break
+    key = "agree" if not probs else "DISAGREE"
+    stats["xcheck"][key] = stats["xcheck"].get(key, 0) + 1
+    shutil.rmtree(xdir, ignore_errors=True)
+    return probs
+
+
 # ----------------------------------------------------------------------------- part 1
 def stress_runs(args, runs, rows, fails, stats):
     for i, (variant, o, tag) in enumerate(runs):
@@ -455,6 +501,10 @@ def stress_runs(args, runs, rows, fails, stats):
                         "run %04d: steady solve says 'no flowing steady state' but "
                         "transient-to-steady from the same start reaches a verified flowing "
                         "steady state (max g %.3g 1/s): %s" % (i, xs.get("max_g_per_s", 0), line))
+        if (not probs and rc == 0 and state == "steady" and o.get("case.mode", "steady") == "steady"
+                and o.get("case.form", "dynamic") == "dynamic" and variant != "split_bottom"
+                and args.xcheck_every > 0 and i % args.xcheck_every == 0):
+            probs += cross_check(args, case, o, outdir, stats, i, line)
         if probs:
             fails.append(("run %04d" % i, line, probs, detail))
             if stale and any("stale" in p for p in probs):
@@ -598,12 +648,17 @@ def main():
     ap.add_argument("--out", default="/tmp/ngf-stress")
     ap.add_argument("--timeout", type=float, default=60.0, help="per run [s]")
     ap.add_argument("--smoke", action="store_true", help="~25 runs + ~10 fuzzed files (CTest)")
+    ap.add_argument("--xcheck-every", type=int, default=None,
+                    help="cross-check every k-th verified 1D steady solve against IDA's long-time limit "
+                         "(default 3; smoke 1; 0: none)")
     ap.add_argument("-v", "--verbose", action="store_true")
     args = ap.parse_args()
     if args.count is None:
         args.count = 25 if args.smoke else 240
     if args.fuzz is None:
         args.fuzz = 10 if args.smoke else 60
+    if args.xcheck_every is None:
+        args.xcheck_every = 1 if args.smoke else 3
     args.ngf = os.path.abspath(args.ngf)
     if not os.access(args.ngf, os.X_OK):
         print("stress: ngf not found or not executable: %s" % args.ngf, file=sys.stderr)
@@ -611,7 +666,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     rows, fails = [], []
     stats = {"count": {}, "input": {}, "solver": {}, "fuzz": {}, "fuzz_input": {},
-             "notes": []}
+             "notes": [], "xcheck": {}}
     t0 = time.monotonic()
     runs = gen_runs(args.count, args.seed, args.smoke)
     stress_runs(args, runs, rows, fails, stats)
@@ -639,6 +694,8 @@ def main():
     print("  fuzz outcomes:", ", ".join("%s %d" % kv for kv in sorted(stats["fuzz"].items())))
     for k, v in sorted(stats["fuzz_input"].items(), key=lambda kv: -kv[1]):
         print("      %4d  %s" % (v, k))
+    print("  cross-checks of steady solves against IDA's long-time limit:",
+          ", ".join("%s %d" % kv for kv in sorted(stats["xcheck"].items())) or "none")
     print("  slowest runs:")
     for r in sorted(rows, key=lambda r: -float(r["time_s"]))[:10]:
         print("    %7.2f s  exit %-7s %-9s %s %s %s" % (float(r["time_s"]), r["exit"], r["state"],
