@@ -89,17 +89,6 @@ double residual_tolerance(const Case& c) {
   return tol;
 }
 
-void add_stats(SolverStats& a, const SolverStats& b) {
-  a.steps += b.steps;
-  a.residual_evals += b.residual_evals;
-  a.jacobian_evals += b.jacobian_evals;
-  a.newton_iters += b.newton_iters;
-  a.error_test_fails += b.error_test_fails;
-  a.convergence_fails += b.convergence_fails;
-  a.linear_setups += b.linear_setups;
-  a.wall_seconds += b.wall_seconds;
-}
-
 KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& start,
                               const std::vector<double>& first_guess, const std::vector<double>& estimate,
                               const std::string& first_desc, const KinsolOptions& kopt, double t0,
@@ -129,7 +118,7 @@ KinsolResult finish_sequenced(const DaeSystem& sys, const std::vector<double>& s
       here = fmt::format("first guess ({}) failed: {}; from the scene's estimate: {}", first_desc, first.what(), here);
     }
   }
-  add_stats(r.stats, coarse_stats);
+  r.stats += coarse_stats;
   const std::string level = fmt::format("{} on {}", here, grid);
   path = coarse_path.empty() ? level : coarse_path + "; " + level;
   return r;
@@ -139,7 +128,7 @@ KinsolResult reduced_from_dynamic(const DaeSystem& reduced, const KinsolResult& 
                                   const KinsolOptions& kopt, double t0, std::string& path) {
   std::string red_path;
   KinsolResult r = steady_solve(reduced, dynamic.y, kopt, t0, &red_path);
-  add_stats(r.stats, dynamic.stats);
+  r.stats += dynamic.stats;
   path = fmt::format("dynamic form: {}; reduced form from it: {}", dynamic_path, red_path);
   return r;
 }

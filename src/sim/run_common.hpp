@@ -26,11 +26,9 @@ KinsolOptions kinsol_options(const Case& c, double g_nominal, double& arrest_log
 // IDA options from the case (resolves solver.t_end); t0 sets the default output times.
 IdaOptions ida_options(Case& c, double t0);
 // Residual tolerance of a final state: solver.ftol, or for an unpolished steady state found by
-// IDA the level that the steady-state detector and IDA's tolerances guarantee.
+// IDA 2 ss_tol + rtol + atol (the detector's level plus IDA's tolerance; IDA meets the latter
+// in a weighted RMS norm, so keep rtol at ss_tol / 10 or below).
 double residual_tolerance(const Case& c);
-
-// Adds the counts and times of b to a.
-void add_stats(SolverStats& a, const SolverStats& b);
 
 // One level of a sequenced steady solve, from `start`: the prolonged coarse solution when there
 // was a coarser level (`coarse_path` not empty), else the scene's first guess. A failing

@@ -136,14 +136,6 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
 
 KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt,
                           double time_scale, std::string* path) {
-  auto add = [](SolverStats& a, const SolverStats& b) {
-    a.newton_iters += b.newton_iters;
-    a.residual_evals += b.residual_evals;
-    a.jacobian_evals += b.jacobian_evals;
-    a.linear_setups += b.linear_setups;
-    a.steps += b.steps;
-    a.wall_seconds += b.wall_seconds;
-  };
   // The direct attempt gets a bounded number of iterations: from a usable guess exact Newton
   // converges in far fewer, and a failing attempt should not cost more than the continuation.
   KinsolResult direct;
@@ -187,7 +179,7 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     ptc.ftol = std::isfinite(r_old) ? std::max(opt.ftol, 1e-8 * r_old) : opt.ftol;
     ptc.y_ref = &y;
     KinsolResult r = kinsol_solve(sys, y, ptc);
-    add(total, r.stats);
+    total += r.stats;
     if (!r.converged) {
       dt *= 0.25;
       if (dt < 1e-11 * dt0) break;
@@ -207,7 +199,7 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     r_old = r_new;
     if (r_new < 1e-3 || dt > 1e6 * time_scale) {
       KinsolResult fin = kinsol_solve(sys, y, opt);
-      add(total, fin.stats);
+      total += fin.stats;
       if (fin.converged) {
         fin.stats = total;
         if (path)

@@ -24,6 +24,18 @@ struct SolverStats {
   long steps = 0, residual_evals = 0, jacobian_evals = 0, newton_iters = 0;
   long error_test_fails = 0, convergence_fails = 0, linear_setups = 0;
   double wall_seconds = 0.0;
+  // Adds the counts and times of another solve (e.g. the levels of a sequenced solve).
+  SolverStats& operator+=(const SolverStats& b) {
+    steps += b.steps;
+    residual_evals += b.residual_evals;
+    jacobian_evals += b.jacobian_evals;
+    newton_iters += b.newton_iters;
+    error_test_fails += b.error_test_fails;
+    convergence_fails += b.convergence_fails;
+    linear_setups += b.linear_setups;
+    wall_seconds += b.wall_seconds;
+    return *this;
+  }
 };
 
 // Called at each output time with the interpolated state.
