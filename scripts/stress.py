@@ -14,6 +14,10 @@ Any other exit (a crash, a timeout, exit 1, a sanitizer's exit 99 under
 scripts/test_sanitized.sh) fails, and so does a sanitizer report on stderr whatever the exit
 code; the failure listing shows that stderr (the sanitizer report in full).
 
+Prints the counts (verified, refused with reason, solver errors with reason, failures), the
+verified steady states closest to their residual tolerance, the slowest runs and every failure
+with its command line; writes every run to OUT/stress.csv.
+
 Standard library only. Exit status 1 if any failure, else 0.
 
     scripts/stress.py [--count 240] [--fuzz 60] [--seed 12345] [--ngf build/ngf]
@@ -465,9 +469,15 @@ def stress_runs(args, runs, rows, fails, stats):
         rc, err, dt = run_cmd(cmd, args.timeout)
         first = err.strip().splitlines()[0] if err.strip() else ""
         probs, state, cat, detail = [], "", "", []
+        resid = ""
         if rc == 0:
             probs, s = verify_success(outdir, o.get("case.mode"), o.get("case.form"))
             state = (s or {}).get("state", "")
+            try:
+                if state == "steady":
+                    resid = "%.3g" % (s["residual_max_norm"] / s["residual_tolerance"])
+            except (KeyError, TypeError, ZeroDivisionError):
+                pass
             cat = "steady" if state == "steady" else state
             if tag.startswith("expect-input"):
                 probs.append("expected an input error (%s), got exit 0" % tag[13:])
@@ -515,7 +525,8 @@ def stress_runs(args, runs, rows, fails, stats):
                      "overrides": " ".join("%s=%s" % (k, toml(v)) for k, v in o.items()),
                      "exit": rc, "state": state, "time_s": "%.3f" % dt,
                      "stderr_first_line": first, "ok": not probs,
-                     "problems": "; ".join(probs), "command": line})
+                     "problems": "; ".join(probs), "command": line,
+                     "residual_over_tolerance": resid})
         if args.verbose:
             print("%04d rc=%s %-10s %6.2fs %s %s" % (i, rc, state, dt, variant,
                                                    "FAIL " + "; ".join(probs) if probs else ""),
@@ -631,7 +642,8 @@ def fuzz(args, n, seed, rows, fails, stats):
                          "overrides": kind + " " + " ".join(small[1::2]),
                          "exit": rc, "state": state, "time_s": "%.3f" % dt,
                          "stderr_first_line": first, "ok": not probs,
-                         "problems": "; ".join(probs), "command": line})
+                         "problems": "; ".join(probs), "command": line,
+                         "residual_over_tolerance": ""})
             if args.verbose:
                 print("fuzz %03d %-8s rc=%s %s %s" % (i, sub, rc, kind,
                                                      "FAIL " + "; ".join(probs) if probs else ""),
@@ -696,6 +708,10 @@ def main():
         print("      %4d  %s" % (v, k))
     print("  cross-checks of steady solves against IDA's long-time limit:",
           ", ".join("%s %d" % kv for kv in sorted(stats["xcheck"].items())) or "none")
+    print("  verified steady states closest to their residual tolerance (residual / tolerance):")
+    close = [r for r in rows if r.get("residual_over_tolerance")]
+    for r in sorted(close, key=lambda r: -float(r["residual_over_tolerance"]))[:5]:
+        print("    %9s  %s %s %s" % (r["residual_over_tolerance"], r["part"], r["id"], r["overrides"][:150]))
     print("  slowest runs:")
     for r in sorted(rows, key=lambda r: -float(r["time_s"]))[:10]:
         print("    %7.2f s  exit %-7s %-9s %s %s %s" % (float(r["time_s"]), r["exit"], r["state"],
