@@ -84,27 +84,6 @@ AntiPlaneModel::AntiPlaneModel(AntiPlaneSpec spec) : spec_(std::move(spec)), axi
   }
 }
 
-void AntiPlaneModel::differential_ids(double* id) const {
-  for (int i = 0; i < n_; ++i) {
-    id[iw(i)] = 0.0;
-    id[iu(i)] = is_transient() ? 1.0 : 0.0;
-  }
-}
-
-void AntiPlaneModel::derivative_coefficients(double* c) const {
-  for (int i = 0; i < n_; ++i) {
-    c[iw(i)] = 0.0;
-    c[iu(i)] = spec_.material.t0;  // the reduced form's pseudo-time included
-  }
-}
-
-void AntiPlaneModel::unknown_scales(double* s) const {
-  for (int i = 0; i < n_; ++i) {
-    s[iw(i)] = spec_.w_scale;
-    s[iu(i)] = 1.0;
-  }
-}
-
 // The fluidity row holds A^2 d^2 lap(g)/g, whose terms A^2 d^2 a_f/(h_f V) (g_nb/g - 1) grow as
 // 1/h^2 and cancel: a change of ln g by one ulp moves the row by about that coefficient times the
 // ulp. The row is therefore measured against 1 + A^2 d^2 sum_f a_f/(h_f V) (its diagonal

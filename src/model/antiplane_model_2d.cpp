@@ -120,27 +120,6 @@ AntiPlaneModel2D::AntiPlaneModel2D(AntiPlane2DSpec spec)
   if (!has_velocity) throw InputError("at least one boundary face must prescribe the velocity");
 }
 
-void AntiPlaneModel2D::differential_ids(double* id) const {
-  for (int c = 0; c < nc_; ++c) {
-    id[iw(c)] = 0.0;
-    id[iu(c)] = is_transient() ? 1.0 : 0.0;
-  }
-}
-
-void AntiPlaneModel2D::derivative_coefficients(double* c) const {
-  for (int k = 0; k < nc_; ++k) {
-    c[iw(k)] = 0.0;
-    c[iu(k)] = spec_.material.t0;  // the reduced form's pseudo-time included
-  }
-}
-
-void AntiPlaneModel2D::unknown_scales(double* s) const {
-  for (int c = 0; c < nc_; ++c) {
-    s[iw(c)] = spec_.w_scale;
-    s[iu(c)] = 1.0;
-  }
-}
-
 // As in 1D: fluidity rows against 1 + A^2 d^2 (diagonal coefficient of the Laplacian).
 void AntiPlaneModel2D::residual_scales(double* s) const {
   const Material& m = spec_.material;

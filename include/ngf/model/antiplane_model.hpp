@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "ngf/mesh/grid.hpp"
-#include "ngf/model/dae_system.hpp"
+#include "ngf/model/cell_pair_system.hpp"
 #include "ngf/physics/rheology.hpp"
 
 namespace ngf {
@@ -47,26 +47,20 @@ struct Fields {
   std::vector<double> w, g, mu, gdot, I, xi, g_loc;
 };
 
-class AntiPlaneModel final : public DaeSystem {
+class AntiPlaneModel final : public CellPairSystem {
  public:
   explicit AntiPlaneModel(AntiPlaneSpec spec);
 
-  long size() const override { return 2L * n_; }
   int lower_bandwidth() const override { return 3; }
   int upper_bandwidth() const override { return 3; }
   int residual(double t, const double* y, const double* yp, double* F) const override;
   int jacobian(double t, double cj, const double* y, const double* yp, JacobianSink& J) const override;
-  void differential_ids(double* id) const override;
-  void derivative_coefficients(double* c) const override;
-  void unknown_scales(double* s) const override;
   void residual_scales(double* s) const override;
   bool is_transient() const override { return spec_.form == Form::dynamic; }
 
   int n() const { return n_; }
   const Axis& axis() const { return axis_; }
   const AntiPlaneSpec& spec() const { return spec_; }
-  static long iw(int i) { return 2L * i; }      // index of w_i
-  static long iu(int i) { return 2L * i + 1; }  // index of u_i = ln g_i
 
   // Fields (w, g, mu, ...) of a state vector.
   Fields fields(const double* y) const;
@@ -81,6 +75,11 @@ class AntiPlaneModel final : public DaeSystem {
   void solve_momentum(double* y) const;
   // Pressure seen by the rate terms: max(P, P_min).
   double P_rate(int i) const { return P_eff_[i]; }
+
+ protected:
+  int cell_count() const override { return n_; }
+  double velocity_scale() const override { return spec_.w_scale; }
+  double time_scale() const override { return spec_.material.t0; }
 
  private:
   struct Eval;  // per-cell intermediate values

@@ -9,7 +9,7 @@
 
 #include "ngf/mesh/grid.hpp"
 #include "ngf/model/antiplane_model.hpp"
-#include "ngf/model/dae_system.hpp"
+#include "ngf/model/cell_pair_system.hpp"
 #include "ngf/physics/rheology.hpp"
 
 namespace ngf {
@@ -30,22 +30,18 @@ struct AntiPlane2DSpec {
   double w_scale = 1.0;
 };
 
-class AntiPlaneModel2D final : public DaeSystem {
+class AntiPlaneModel2D final : public CellPairSystem {
  public:
   explicit AntiPlaneModel2D(AntiPlane2DSpec spec);
   // faces point into the model's own spec: not copyable or movable
   AntiPlaneModel2D(const AntiPlaneModel2D&) = delete;
   AntiPlaneModel2D& operator=(const AntiPlaneModel2D&) = delete;
 
-  long size() const override { return 2L * nc_; }
   int lower_bandwidth() const override { return -1; }
   int upper_bandwidth() const override { return -1; }
   void sparsity(std::vector<long>& row_ptr, std::vector<long>& cols) const override;
   int residual(double t, const double* y, const double* yp, double* F) const override;
   int jacobian(double t, double cj, const double* y, const double* yp, JacobianSink& J) const override;
-  void differential_ids(double* id) const override;
-  void derivative_coefficients(double* c) const override;
-  void unknown_scales(double* s) const override;
   void residual_scales(double* s) const override;
   bool is_transient() const override { return spec_.form == Form::dynamic; }
 
@@ -56,8 +52,6 @@ class AntiPlaneModel2D final : public DaeSystem {
   const Axis& y_axis() const { return ay_; }
   const AntiPlane2DSpec& spec() const { return spec_; }
   int cell(int i, int j) const { return i + nx_ * j; }
-  static long iw(int c) { return 2L * c; }
-  static long iu(int c) { return 2L * c + 1; }
 
   Fields fields(const double* y) const;  // per cell, index i + nx j
 
@@ -68,6 +62,11 @@ class AntiPlaneModel2D final : public DaeSystem {
     std::vector<double> x_lo, x_hi, y_lo, y_hi;
   };
   BoundaryFluxes boundary_fluxes(const double* y) const;
+
+ protected:
+  int cell_count() const override { return nc_; }
+  double velocity_scale() const override { return spec_.w_scale; }
+  double time_scale() const override { return spec_.material.t0; }
 
  private:
   struct Face {
