@@ -20,6 +20,17 @@
 
 namespace ngf {
 
+double cost_floor(Case& c, const std::vector<double>& y, int repeats) {
+  if (c.scene() == "split_bottom") {
+    const SplitBottomSetup scene = build_split_bottom(c);
+    const AntiPlaneModel2D model(scene.spec);
+    return time_factor_and_solve(model, y, repeats > 0 ? repeats : 5);
+  }
+  const SceneSetup scene = build_scene(c);
+  const AntiPlaneModel model(scene.spec);
+  return time_factor_and_solve(model, y, repeats > 0 ? repeats : 20);
+}
+
 int run_bench(const std::string& cases_dir, const std::string& csv_path, int repeats, long n_cells) {
   namespace fs = std::filesystem;
   std::vector<fs::path> cases;
@@ -51,15 +62,7 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
         }
         if (r == 0) {
           Case c2 = Case::load_file(path.string(), sets);
-          if (two_d) {
-            const SplitBottomSetup scene = build_split_bottom(c2);
-            const AntiPlaneModel2D model(scene.spec);
-            floor = time_factor_and_solve(model, out.y, 5);
-          } else {
-            const SceneSetup scene = build_scene(c2);
-            const AntiPlaneModel model(scene.spec);
-            floor = time_factor_and_solve(model, out.y, 20);
-          }
+          floor = cost_floor(c2, out.y);
         }
       }
       const std::string name = path.stem().string();
@@ -140,9 +143,7 @@ int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, co
       y_final = out.y;
     }
     Case c = Case::load_file(case_path, {"grid.nr=" + std::to_string(nr), "grid.nz=" + std::to_string(nz), "series.key=\"\""});
-    const SplitBottomSetup scene = build_split_bottom(c);
-    const AntiPlaneModel2D model(scene.spec);
-    const double floor = time_factor_and_solve(model, y_final, 5);
+    const double floor = cost_floor(c, y_final);
     const std::string grid = fmt::format("{}x{}", nr, nz);
     std::cout << fmt::format("{:<9} {:>10.1f} {:>10.2f} {:>8.1f} {:>12.2e} {:>14.2e}\n", grid, 1e3 * best, 1e3 * floor, best / floor,
                              err, err_r);

@@ -96,8 +96,6 @@ struct Solution {
   double best = INFINITY;  // minimum solve wall time (s)
   long newton = 0, steps = 0;
   double scalar = NAN;
-  std::vector<double> w_norm, g;  // at the study's sample points, or every cell
-  std::vector<double> y;          // final state
   RunOutput out;
 };
 
@@ -195,7 +193,6 @@ Solution timed_run(const Study& st, const std::vector<std::string>& sets, int re
   sol.newton = s["stats"]["kinsol"]["newton_iters"].get<long>();
   sol.steps = s["stats"]["ida"]["steps"].get<long>();
   if (s.contains(st.scalar)) sol.scalar = s[st.scalar].get<double>();
-  sol.y = sol.out.y;
   return sol;
 }
 
@@ -334,18 +331,7 @@ double WorkPrecision::floor_of(const Study& st, const Grid& g, const std::vector
   const std::string key = st.name + "/" + g.name();
   if (auto it = floors_.find(key); it != floors_.end()) return it->second;
   Case c = Case::load_file(st.path, concat(g.sets(), {"series.key=\"\""}));
-  double f = NAN;
-  if (st.two_d) {
-    const SplitBottomSetup scene = build_split_bottom(c);
-    const AntiPlaneModel2D model(scene.spec);
-    f = time_factor_and_solve(model, y, 5);
-  } else {
-    const SceneSetup scene = build_scene(c);
-    const AntiPlaneModel model(scene.spec);
-    f = time_factor_and_solve(model, y, 20);
-  }
-  floors_[key] = f;
-  return f;
+  return floors_[key] = cost_floor(c, y);
 }
 
 nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& plan, const Samples& s) {
@@ -440,7 +426,7 @@ void WorkPrecision::steady_study(const Study& st, const Plan& plan) {
         ew = max_abs_diff(w, wr);
         eg = max_abs_diff(gg, gr) / gmax;
         eq = std::abs(sol.scalar - qr) / std::abs(qr);
-        fl = floor_of(st, g, sol.y);
+        fl = floor_of(st, g, sol.out.y);
         if (sg.name == "sequencing") floor = fl, e_w = ew, e_g = eg, e_q = eq;
       }
       std::cout << fmt::format("  {:<11} {:>8} {:>10} ms {:>8} x floor   err w {:>9} g {:>9} {} {:>9}  {}\n", sg.name,
@@ -464,7 +450,7 @@ void WorkPrecision::solver_study(const Study& st, const Plan& plan) {
   const auto& w_star = field(exact.out.data, "w_norm");
   const auto& g_star = field(exact.out.data, "g");
   const double gmax = max_abs(g_star);
-  const double fl = floor_of(st, g, exact.y);
+  const double fl = floor_of(st, g, exact.out.y);
   md_ += fmt::format("\n### {}: solver strategies on {} cells (floor {:.3g} ms)\n\nError against the converged discrete "
                      "steady state of this grid (max over cells).\n\n| strategy | control | time ms | x floor | Newton | "
                      "IDA steps | err w | err g |\n|---|---|---|---|---|---|---|---|\n",
@@ -578,7 +564,7 @@ void WorkPrecision::transient_study(const Study& st, const Plan& plan) {
           eg = std::max(eg, dg / gm);
         }
       }
-      fl = floor_of(st, g, sol.y);
+      fl = floor_of(st, g, sol.out.y);
     }
     std::cout << fmt::format("  rtol={:<7g} {:>10} ms {:>8} x floor {:>7} steps  err w {:>9} g {:>9}  {}\n", rtol,
                              fmt_num(1e3 * sol.best), fmt_num(sol.best / fl), sol.steps, fmt_num(ew), fmt_num(eg),

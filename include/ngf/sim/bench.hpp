@@ -6,6 +6,11 @@
 #include <vector>
 
 namespace ngf {
+class Case;
+// The cost floor of a case's scene and grid: the wall time of one Jacobian evaluation,
+// factorisation and solve at state y (minimum of `repeats`; 0: 20 in 1D, 5 in 2D).
+double cost_floor(Case& c, const std::vector<double>& y, int repeats = 0);
+
 // Runs the benchmark on the shipped cases in `cases_dir`; prints a table, writes CSV to `csv_path`.
 int run_bench(const std::string& cases_dir, const std::string& csv_path, int repeats, long n_cells);
 
