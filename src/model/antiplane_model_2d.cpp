@@ -227,13 +227,20 @@ double AntiPlaneModel2D::laplacian_over_g(const std::vector<double>& g, int c) c
   return L / Vg_[c];
 }
 
+AntiPlaneModel2D::State AntiPlaneModel2D::evaluate(const double* y, bool with_mu) const {
+  State s;
+  s.g.resize(nc_);
+  for (int c = 0; c < nc_; ++c) s.g[c] = std::exp(y[iu(c)]);
+  face_fluxes(y, s.g, s.ff);
+  if (with_mu) cell_mu(s.g, s.ff, s.e);
+  return s;
+}
+
 int AntiPlaneModel2D::residual(double, const double* y, const double* yp, double* Fout) const {
-  std::vector<double> g(nc_);
-  for (int c = 0; c < nc_; ++c) g[c] = std::exp(y[iu(c)]);
-  std::vector<FaceFlux> ff;
-  face_fluxes(y, g, ff);
-  std::vector<CellEval> e;
-  cell_mu(g, ff, e);
+  const State st = evaluate(y);
+  const auto& g = st.g;
+  const auto& ff = st.ff;
+  const auto& e = st.e;
   const Material& m = spec_.material;
   const double A2d2 = m.A * m.A * m.d * m.d;
   const bool reduced = spec_.form == Form::reduced;
@@ -255,12 +262,10 @@ int AntiPlaneModel2D::residual(double, const double* y, const double* yp, double
 }
 
 int AntiPlaneModel2D::jacobian(double, double cj, const double* y, const double*, JacobianSink& J) const {
-  std::vector<double> g(nc_);
-  for (int c = 0; c < nc_; ++c) g[c] = std::exp(y[iu(c)]);
-  std::vector<FaceFlux> ff;
-  face_fluxes(y, g, ff);
-  std::vector<CellEval> e;
-  cell_mu(g, ff, e);
+  const State st = evaluate(y);
+  const auto& g = st.g;
+  const auto& ff = st.ff;
+  const auto& e = st.e;
   const Material& m = spec_.material;
   const double A2d2 = m.A * m.A * m.d * m.d;
   const bool reduced = spec_.form == Form::reduced;
@@ -342,12 +347,10 @@ int AntiPlaneModel2D::jacobian(double, double cj, const double* y, const double*
 }
 
 Fields AntiPlaneModel2D::fields(const double* y) const {
-  std::vector<double> g(nc_);
-  for (int c = 0; c < nc_; ++c) g[c] = std::exp(y[iu(c)]);
-  std::vector<FaceFlux> ff;
-  face_fluxes(y, g, ff);
-  std::vector<CellEval> e;
-  cell_mu(g, ff, e);
+  const State st = evaluate(y);
+  const auto& g = st.g;
+  const auto& ff = st.ff;
+  const auto& e = st.e;
   Fields out;
   out.w.resize(nc_);
   out.g = g;
@@ -368,10 +371,9 @@ Fields AntiPlaneModel2D::fields(const double* y) const {
 }
 
 AntiPlaneModel2D::BoundaryFluxes AntiPlaneModel2D::boundary_fluxes(const double* y) const {
-  std::vector<double> g(nc_);
-  for (int c = 0; c < nc_; ++c) g[c] = std::exp(y[iu(c)]);
-  std::vector<FaceFlux> ff;
-  face_fluxes(y, g, ff);
+  const State st = evaluate(y, false);
+  const auto& g = st.g;
+  const auto& ff = st.ff;
   BoundaryFluxes b;
   for (std::size_t k = 0; k < faces_.size(); ++k) {
     const Face& F = faces_[k];

@@ -90,6 +90,14 @@ class AntiPlaneModel2D final : public CellPairSystem {
   void face_fluxes(const double* y, const std::vector<double>& g, std::vector<FaceFlux>& ff) const;
   void cell_mu(const std::vector<double>& g, const std::vector<FaceFlux>& ff, std::vector<CellEval>& e) const;
   double laplacian_over_g(const std::vector<double>& g, int c) const;
+  // g, the face fluxes and (with_mu) the cell stress ratios of a state: what residual,
+  // Jacobian and the derived fields all start from.
+  struct State {
+    std::vector<double> g;
+    std::vector<FaceFlux> ff;
+    std::vector<CellEval> e;
+  };
+  State evaluate(const double* y, bool with_mu = true) const;
 
   AntiPlane2DSpec spec_;
   Axis ax_, ay_;
