@@ -349,7 +349,6 @@ int AntiPlaneModel2D::jacobian(double, double cj, const double* y, const double*
 Fields AntiPlaneModel2D::fields(const double* y) const {
   const State st = evaluate(y);
   const auto& g = st.g;
-  const auto& ff = st.ff;
   const auto& e = st.e;
   Fields out;
   out.w.resize(nc_);
@@ -372,7 +371,6 @@ Fields AntiPlaneModel2D::fields(const double* y) const {
 
 AntiPlaneModel2D::BoundaryFluxes AntiPlaneModel2D::boundary_fluxes(const double* y) const {
   const State st = evaluate(y, false);
-  const auto& g = st.g;
   const auto& ff = st.ff;
   BoundaryFluxes b;
   for (std::size_t k = 0; k < faces_.size(); ++k) {
