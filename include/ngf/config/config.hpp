@@ -1,0 +1,161 @@
+// Typed case configuration: a case file (strict TOML) and its command-line overrides are parsed
+// once into these structs and every value is checked at load (finite, range, cross-key), with
+// key and value in the message. Nothing below config/ looks a value up by its key. The schema
+// (key, type, unit, default, scenes that use it, documentation) lives in config.cpp and binds
+// each key to its field, so the resolved case written beside every result is generated from the
+// typed values themselves.
+#pragma once
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "ngf/mesh/grid.hpp"
+#include "ngf/physics/rheology.hpp"
+
+namespace ngf {
+
+enum class SceneKind { planar_shear, annular, chute, split_bottom };
+enum class Mode { steady, transient, transient_to_steady };
+enum class DriveKind { speed, stress, torque };          // planar: speed | stress; annular: speed | torque
+enum class InitialKind { automatic, estimate, uniform };  // automatic: estimate for steady, uniform otherwise
+enum class SteadyMethod { automatic, newton, ptc };
+enum class ReducedStart { dynamic, estimate };
+enum class SplitProfile { linear, smooth };
+enum class FluidityBCKind { zero_flux, value };
+
+// Names as written in case files and outputs ("planar_shear", "transient-to-steady", ...).
+std::string to_string(SceneKind);
+std::string to_string(Mode);
+std::string to_string(Form);  // Form: physics/rheology.hpp
+std::string to_string(DriveKind);
+bool is_2d(SceneKind s);  // the split-bottom cell; every other scene is one column of cells
+
+struct CaseConfig {
+  std::string name;  // file and directory names: letters, digits, '_', '-', '.'
+  SceneKind scene = SceneKind::annular;
+  Mode mode = Mode::steady;
+  Form form = Form::dynamic;
+
+  std::string material_preset = "hydrogel";
+  Material material;  // preset applied, "auto" keys resolved, validated (mu_s, b, alpha, d, rho, phi, t0 > 0, A > 0, drho >= 0, phi <= 1)
+
+  double G = 9.81;  // gravity.G (m/s^2)
+
+  struct Geometry {
+    double L = 0.048;                       // planar gap (m)
+    double R_i = 0.02, R_o = 0.06;          // annulus (m)
+    double H = 0.048;                       // chute thickness; split-bottom fill height (scene default 0.05) (m)
+    double theta_deg = 11.0;                // chute tilt (deg)
+    double R_S = 0.0475, R_shaft = 0.005, R_out = 0.07;  // split-bottom radii (m)
+    double split_width = 0.0;               // resolved ("auto" = d) (m)
+    SplitProfile split_profile = SplitProfile::linear;
+  } geometry;
+
+  struct Drive {
+    DriveKind kind = DriveKind::speed;
+    double wall_speed = 1e-3;    // m/s (planar, speed)
+    double wall_stress = 0.0;    // Pa (planar, stress); NaN when unset
+    double inner_speed = 0.01;   // rad/s (annular, speed)
+    double inner_torque = 0.0;   // N m/m (annular, torque); NaN when unset
+    double omega0 = 0.02;        // rad/s (split_bottom)
+  } drive;
+
+  struct Pressure {
+    double P_top = 100.0;   // Pa (scene defaults: chute and split_bottom 0)
+    bool gravity = false;   // planar: the weight of the layer adds to P
+    double P_min = 0.0;     // resolved ("auto" = phi drho G_n d / 2, 0 without gravity) (Pa)
+  } pressure;
+
+  struct Fluidity {
+    FluidityBCKind bc_lo = FluidityBCKind::zero_flux, bc_hi = FluidityBCKind::zero_flux;  // chute: bc_lo = value
+    double g_lo = 0.0, g_hi = 0.0;  // 1/s
+  } fluidity;
+
+  struct Grid {
+    int n = 400;                    // 1D cells
+    Cluster cluster = Cluster::none;
+    double beta = 0.0;
+    int nr = 120, nz = 60;          // split-bottom cells
+    double r_beta = 3.0, z_beta = 1.5, r_wall_beta = 0.0;
+  } grid;
+
+  struct Initial {
+    InitialKind kind = InitialKind::automatic;
+    std::optional<double> g;  // nullopt = "auto": 1e-3 times the scene's nominal fluidity (resolved by the scene) (1/s)
+  } initial;
+
+  struct Solver {
+    double rtol = 1e-6, atol = 1e-8, ftol = 1e-10;
+    int max_iters = 100;
+    double t_end = 1e4;                 // resolved ("auto" = 1e4 t0) (s)
+    int n_out = 40;
+    std::vector<double> output_times;   // s
+    long max_steps = 100000;
+    double ss_tol = 1e-6;
+    bool polish = true;
+    ReducedStart reduced_start = ReducedStart::dynamic;
+    SteadyMethod steady_method = SteadyMethod::automatic;
+    bool sequencing = true;
+    double mu_eps = 1e-9;
+    double arrest_ratio = 1e-12;
+  } solver;
+
+  struct Output {
+    std::string dir;                 // "" = out/<name>
+    std::vector<double> probes;      // 1D: positions (m); split_bottom: pairs (r/R_S, z/H); empty = scene default
+    bool local_solution = false;
+    bool snapshots = true;
+  } output;
+
+  struct Check {
+    double max_dw_forms = 0.05, max_dg_forms = 0.2;
+    bool stability = true;
+    double perturbation = 1e-3;
+  } check;
+
+  struct Series {
+    std::string key;                 // "" = a single run
+    std::vector<double> values;
+  } series;
+
+  // Keys given in the file or by an override (the resolved case marks them "set").
+  std::set<std::string> user_set;
+  // Keys that were "auto" and have been resolved (the template keeps them "auto").
+  std::set<std::string> auto_keys;
+
+  bool is_series() const { return !series.key.empty(); }
+};
+
+// Loads and validates a case file; `overrides` are "key=value" (value in TOML syntax, or a bare
+// word taken as a string). Throws InputError naming the key, the value and the fix.
+CaseConfig load_case_file(const std::string& path, const std::vector<std::string>& overrides = {});
+// The same from TOML text; `name` is the default case name (the file stem).
+CaseConfig load_case_text(const std::string& toml_text, const std::string& name,
+                          const std::vector<std::string>& overrides = {});
+// The built-in default case (annular Couette flow) with overrides; named default_<scene>.
+CaseConfig builtin_case(const std::vector<std::string>& overrides = {});
+
+// A copy with more overrides applied and everything validated again ("auto" keys resolved
+// again from the new values). How studies and series members derive their cases.
+CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& overrides);
+
+// Values that only a scene can resolve (e.g. "initial.g" from its nominal fluidity), by key.
+using ResolvedValues = std::map<std::string, double>;
+
+// The resolved case as TOML: every key the scene uses, with the value used, unit, doc and
+// whether it was set; `scene_values` fills the keys the scene resolved. It loads back as it is.
+std::string resolved_toml(const CaseConfig& c, const ResolvedValues& scene_values = {});
+// The documented template of the case's scene: like resolved_toml, "auto" keys left "auto".
+std::string template_toml(const CaseConfig& c);
+
+// The schema, for documentation and tests: every key with type, unit, default and doc.
+struct KeyDoc {
+  std::string key, type, unit, doc, default_text;
+  std::vector<std::string> scenes;   // empty = every scene
+  std::vector<std::string> choices;  // allowed strings; empty = any
+};
+const std::vector<KeyDoc>& case_keys();
+
+}  // namespace ngf
