@@ -11,8 +11,6 @@
 
 namespace ngf {
 
-enum class Form { dynamic, reduced };
-
 // Velocity boundary condition. `traction` is the shear traction the wall applies to the
 // material in the +w direction (Pa); `free` is traction-free.
 struct VelocityBC {

@@ -5,6 +5,10 @@
 
 namespace ngf {
 
+// The fluidity equation solved: the dynamic (Ginzburg-Landau) form, or the steady reduced
+// (linearised xi(mu)) form of docs/model.md.
+enum class Form { dynamic, reduced };
+
 // Material parameters (SI units).
 struct Material {
   double mu_s = 0.1;     // static yield stress ratio (1)
