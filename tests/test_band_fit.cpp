@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "ngf/sim/band_fit.hpp"
+#include "ngf/scenes/band_fit.hpp"
 
 using namespace ngf;
 

@@ -1,4 +1,4 @@
-// Regression: every shipped case, shrunk by overrides, against blessed reference data in
+// Regression: every shipped case (one test per case and series member), shrunk by overrides, against blessed reference data in
 // tests/reference/<case>.json. One tolerance rule for every scalar: |a - b| <= 1e-7 |b| + 1e-12
 // (the steady residual target is 1e-10, so a correct build reproduces far below that).
 // The references are regenerated only on purpose, by scripts/bless_reference.sh, which sets
@@ -10,9 +10,10 @@
 #include <filesystem>
 #include <fmt/core.h>
 #include <fstream>
+#include <set>
 
-#include "ngf/config/case.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/config/config.hpp"
+#include "ngf/sim/simulation.hpp"
 #include "ngf/version.hpp"
 
 using namespace ngf;
@@ -51,52 +52,76 @@ std::vector<fs::path> shipped_cases() {
   return v;
 }
 
+// One regression member: a shipped case (a series contributes every member), shrunk.
+struct Member {
+  fs::path path;
+  std::vector<std::string> shrink, overrides;  // the shrinking overrides; all overrides
+  std::string name;
+};
+
+std::vector<Member> members() {
+  std::vector<Member> out;
+  for (const auto& path : shipped_cases()) {
+    const CaseConfig probe = load_case_file(path.string());
+    const auto& shrink = is_2d(probe.scene) ? shrink_2d : shrink_1d;
+    if (!probe.is_series()) {
+      out.push_back({path, shrink, shrink, probe.name});
+      continue;
+    }
+    for (double v : probe.series.values) {
+      const std::string name = probe.name + "_" + fmt::format("{}", v);
+      std::vector<std::string> o = shrink;
+      o.push_back(probe.series.key + "=" + fmt::format("{}", v));
+      o.push_back("case.name=\"" + name + "\"");
+      o.push_back("series.key=\"\"");
+      out.push_back({path, shrink, o, name});
+    }
+  }
+  return out;
+}
+
+class Regression : public ::testing::TestWithParam<Member> {};
+
 }  // namespace
 
-TEST(Regression, ShippedCasesMatchBlessedReferences) {
-  const bool bless = std::getenv("NGF_BLESS") != nullptr;
-  const auto cases = shipped_cases();
-  ASSERT_FALSE(cases.empty()) << "no cases/*.toml found (run from the source tree)";
-  std::vector<std::pair<fs::path, Case>> members;  // series cases contribute every member
-  for (const auto& path : cases) {
-    const Case probe = Case::load_file(path.string());
-    const auto& shrink = probe.scene() == "split_bottom" ? shrink_2d : shrink_1d;
-    Case c = Case::load_file(path.string(), shrink);
-    if (c.str("series.key").empty()) {
-      members.emplace_back(path, c);
-      continue;
-    }
-    for (double v : c.list("series.values")) {
-      const std::string name = c.name() + "_" + fmt::format("{}", v);
-      members.emplace_back(path, c.with(c.str("series.key") + "=" + fmt::format("{}", v))
-                                     .with("case.name=\"" + name + "\"")
-                                     .with("series.key=\"\""));
-    }
+TEST(RegressionSet, EveryReferenceHasAMember) {
+  std::set<std::string> names;
+  for (const auto& m : members()) names.insert(m.name);
+  for (const auto& e : fs::directory_iterator("tests/reference"))
+    EXPECT_TRUE(names.count(e.path().stem().string())) << e.path() << " belongs to no shipped case";
+}
+
+TEST_P(Regression, MatchesBlessedReference) {
+  const Member& m = GetParam();
+  const RunResult r = Simulation(load_case_file(m.path.string(), m.overrides)).run();
+  ASSERT_TRUE(r.converged) << m.path;
+  const auto got = scalars(r.summary);
+  const fs::path ref_path = fs::path("tests/reference") / (m.name + ".json");
+  if (std::getenv("NGF_BLESS") != nullptr) {
+    nlohmann::json j;
+    j["provenance"] = {{"ngf_version", ngf::version}, {"case", m.path.string()}, {"overrides", m.shrink},
+                       {"how", "scripts/bless_reference.sh (NGF_BLESS=1 test_regression)"}};
+    j["scalars"] = got;
+    fs::create_directories(ref_path.parent_path());
+    std::ofstream(ref_path) << j.dump(2) << "\n";
+    return;
   }
-  for (auto& [path, c] : members) {
-    const auto& shrink = c.scene() == "split_bottom" ? shrink_2d : shrink_1d;
-    const RunOutput r = run_case(c);
-    ASSERT_TRUE(r.converged) << path;
-    const auto got = scalars(r.summary);
-    const fs::path ref_path = fs::path("tests/reference") / (c.name() + ".json");
-    if (bless) {
-      nlohmann::json j;
-      j["provenance"] = {{"ngf_version", ngf::version}, {"case", path.string()}, {"overrides", shrink},
-                         {"how", "scripts/bless_reference.sh (NGF_BLESS=1 test_regression)"}};
-      j["scalars"] = got;
-      fs::create_directories(ref_path.parent_path());
-      std::ofstream(ref_path) << j.dump(2) << "\n";
-      continue;
-    }
-    std::ifstream in(ref_path);
-    ASSERT_TRUE(in) << "missing reference " << ref_path << ": run scripts/bless_reference.sh";
-    const nlohmann::json ref = nlohmann::json::parse(in);
-    const auto& want = ref["scalars"];
-    EXPECT_EQ(want.size(), got.size()) << path;
-    for (const auto& [k, v] : got) {
-      ASSERT_TRUE(want.contains(k)) << path << ": reference lacks " << k;
-      const double b = want[k].get<double>();
-      EXPECT_LE(std::abs(v - b), 1e-7 * std::abs(b) + 1e-12) << path << " " << k << ": got " << v << ", blessed " << b;
-    }
+  std::ifstream in(ref_path);
+  ASSERT_TRUE(in) << "missing reference " << ref_path << ": run scripts/bless_reference.sh";
+  const nlohmann::json ref = nlohmann::json::parse(in);
+  const auto& want = ref["scalars"];
+  EXPECT_EQ(want.size(), got.size()) << m.path;
+  for (const auto& [k, v] : got) {
+    ASSERT_TRUE(want.contains(k)) << m.path << ": reference lacks " << k;
+    const double b = want[k].get<double>();
+    EXPECT_LE(std::abs(v - b), 1e-7 * std::abs(b) + 1e-12) << m.name << " " << k << ": got " << v << ", blessed " << b;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(ShippedCases, Regression, ::testing::ValuesIn(members()),
+                         [](const ::testing::TestParamInfo<Member>& info) {
+                           std::string n = info.param.name;
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });

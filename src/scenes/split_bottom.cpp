@@ -1,20 +1,18 @@
-// Scene recipe of the split-bottom shear cell (see include/ngf/scenes/split_bottom.hpp).
+// The split-bottom shear cell (see include/ngf/scenes/split_bottom.hpp): grid, bottom speed
+// profile, first guess, and the cell's diagnostics (torques of the driving and still parts and
+// their balance, probes with a Richardson estimate, the mid-plane erf fit, the dome height).
 #include "ngf/scenes/split_bottom.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fmt/core.h>
+#include <numbers>
 
-#include "ngf/errors.hpp"
-#include "ngf/scenes/scene.hpp"
+#include "factories.hpp"
+#include "ngf/discretization/interpolation.hpp"
+#include "ngf/scenes/band_fit.hpp"
 
 namespace ngf {
-
-namespace {
-void require(bool ok, const std::string& msg) {
-  if (!ok) throw InputError(msg);
-}
-}  // namespace
 
 double bottom_speed(double a, double b, double R_S, double w, double omega0, bool smooth) {
   // integral of the profile from 0 to x; over the split the speed is omega0 (1 - S(s)),
@@ -32,110 +30,244 @@ double bottom_speed(double a, double b, double R_S, double w, double omega0, boo
   return (F(b) - F(a)) / (b - a);
 }
 
-SplitBottomSetup build_split_bottom(Case& c) {
-  SplitBottomSetup out;
-  AntiPlane2DSpec& s = out.spec;
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+class SplitBottom final : public Scene {
+ public:
+  explicit SplitBottom(const CaseConfig& c) : Scene(c) {}
+
+  GridSize grid() const override { return {c_.grid.nr, c_.grid.nz}; }
+  // Sequencing: half the cells per direction, down to 16 x 8 cells.
+  std::optional<GridSize> coarser(const GridSize& g) const override {
+    if (!c_.solver.sequencing || g.nx < 32 || g.ny < 16) return std::nullopt;
+    return GridSize{g.nx / 2, g.ny / 2};
+  }
+  SceneGrid discretize(const GridSize& g, Form form) const override;
+  std::string w_name() const override { return "omega"; }
+  std::string w_unit() const override { return "rad/s"; }
+  double w_wall(const AntiPlaneModel&, const std::vector<double>&) const override { return c_.drive.omega0; }
+  std::vector<NamedScalar> series_scalars(const AntiPlaneModel& m, const double* y) const override;
+  void report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx, nlohmann::json& s,
+              ResultData& data) const override;
+  std::string describe() const override;
+
+ private:
+  struct Diag {
+    double torque_drive = 0, torque_still = 0, imbalance = 0, max_g = 0;
+    ErfFit fit;
+    double dome_05 = NAN, dome_08 = NAN;
+  };
+  Diag diagnose(const AntiPlaneModel& m, const double* y, bool band) const;
+  std::vector<double> probes() const {
+    return c_.output.probes.empty() ? std::vector<double>{0.5, 0.5, 0.8, 0.5, 0.8, 0.9, 1.0, 0.5} : c_.output.probes;
+  }
+  std::vector<double> probe_values(const AntiPlaneModel& m, const std::vector<double>& y) const;
+};
+
+SceneGrid SplitBottom::discretize(const GridSize& g, Form form) const {
+  const auto& geo = c_.geometry;
+  const Material& m = c_.material;
+  const double omega0 = c_.drive.omega0;
+  SceneGrid out;
+  out.size = g;
+  ModelSpec& s = out.spec;
   s.geometry = Geometry::axisymmetric;
-  s.material = scene_material(c);
-  const Material& m = s.material;
-  s.form = c.str("case.form") == "reduced" ? Form::reduced : Form::dynamic;
-  if (s.form == Form::reduced && c.str("case.mode") != "steady")
-    throw InputError("case.form = \"reduced\" is a steady form: use case.mode = \"steady\"");
-  s.mu_eps = c.number("solver.mu_eps");
-  require(s.mu_eps > 0.0 && s.mu_eps < 1e-3, "solver.mu_eps must lie in (0, 1e-3)");
-  out.R_S = c.number("geometry.R_S");
-  out.R_shaft = c.number("geometry.R_shaft");
-  out.R_out = c.number("geometry.R_out");
-  out.H = c.number("geometry.H");
-  require(std::isfinite(out.R_shaft) && out.R_shaft > 0.0, fmt::format("geometry.R_shaft = {}: must be positive (m)", out.R_shaft));
-  require(std::isfinite(out.R_S) && out.R_S > out.R_shaft,
-          fmt::format("geometry.R_S = {}: must exceed R_shaft = {} (m)", out.R_S, out.R_shaft));
-  require(std::isfinite(out.R_out) && out.R_out > out.R_S, fmt::format("geometry.R_out = {}: must exceed R_S = {} (m)", out.R_out, out.R_S));
-  require(std::isfinite(out.H) && out.H > 0.0, fmt::format("geometry.H = {}: must be positive (m)", out.H));
-  if (c.is_auto("geometry.split_width")) c.resolve("geometry.split_width", m.d);
-  out.split_width = c.number("geometry.split_width");
-  require(std::isfinite(out.split_width) && out.split_width >= 0.0 &&
-              out.split_width < std::min(out.R_S - out.R_shaft, out.R_out - out.R_S),
-          fmt::format("geometry.split_width = {}: must lie in [0, distance from R_S to the nearest wall)", out.split_width));
-  out.omega0 = c.number("drive.omega0");
-  require(std::isfinite(out.omega0) && out.omega0 != 0.0, fmt::format("drive.omega0 = {}: must be non-zero (rad/s)", out.omega0));
-  out.P_top = c.number("pressure.P_top");
-  require(std::isfinite(out.P_top) && out.P_top >= 0.0, fmt::format("pressure.P_top = {}: must be >= 0 Pa", out.P_top));
-  const double G = c.number("gravity.G");
-  require(std::isfinite(G) && G >= 0.0, "gravity.G must be >= 0");
-  require(out.P_top > 0.0 || (G > 0.0 && m.drho > 0.0), "pressure is zero everywhere: set pressure.P_top > 0 or gravity");
-
-  const long nr = c.integer("grid.nr"), nz = c.integer("grid.nz");
-  require(nr >= 3 && nz >= 3, fmt::format("grid.nr = {}, grid.nz = {}: at least 3 cells per direction are needed", nr, nz));
-  // about 5 kB per cell at the factorisation (400 x 200 cells: 416 MB)
-  require(nr * nz <= 1000000, fmt::format("grid.nr x grid.nz = {}: at most 1 million cells (about 5 GB)", nr * nz));
-  const double rb = c.number("grid.r_beta"), zb = c.number("grid.z_beta");
-  require(rb >= 0.0 && rb <= 20.0 && zb >= 0.0 && zb <= 20.0, "grid.r_beta and grid.z_beta must lie in [0, 20]");
-  const double wb = c.number("grid.r_wall_beta");
-  require(wb >= 0.0 && wb <= 10.0, "grid.r_wall_beta must lie in [0, 10]");
-  s.x_axis = {out.R_shaft, out.R_out, static_cast<int>(nr), rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
-              rb > 0 ? rb : wb, out.R_S, wb};
-  s.y_axis = {0.0, out.H, static_cast<int>(nz), zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
-  const Axis ax(s.x_axis), ay(s.y_axis);
-  const int n = ax.n() * ay.n();
-
+  s.material = m;
+  s.form = form;
+  s.mu_eps = c_.solver.mu_eps;
+  const double rb = c_.grid.r_beta, zb = c_.grid.z_beta, wb = c_.grid.r_wall_beta;
+  s.x_axis = {geo.R_shaft, geo.R_out, g.nx, rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
+              rb > 0 ? rb : wb, geo.R_S, wb};
+  s.y_axis = AxisSpec{0.0, geo.H, g.ny, zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
+  const Axis ax(s.x_axis), ay(*s.y_axis);
+  const int nx = ax.n(), ny = ay.n(), n = nx * ny;
   s.P.resize(n);
-  for (int j = 0; j < ay.n(); ++j)
-    for (int i = 0; i < ax.n(); ++i) s.P[i + ax.n() * j] = out.P_top + m.phi * m.drho * G * (out.H - ay.centres()[j]);
-  if (c.is_auto("pressure.P_min")) c.resolve("pressure.P_min", 0.5 * m.phi * m.drho * G * m.d);
-  s.P_min = c.number("pressure.P_min");
-  require(std::isfinite(s.P_min) && s.P_min >= 0.0, "pressure.P_min must be >= 0 Pa");
-
-  s.w_xlo.assign(ay.n(), {VelocityBC::velocity, out.omega0});  // shaft
-  s.w_xhi.assign(ay.n(), {VelocityBC::velocity, 0.0});         // outer wall
-  s.w_yhi.assign(ax.n(), {VelocityBC::free, 0.0});             // free surface or frictionless plate
-  const std::string profile = c.str("geometry.split_profile");
-  const bool smooth = profile == "smooth";
-  s.w_ylo.resize(ax.n());
-  for (int i = 0; i < ax.n(); ++i)
-    s.w_ylo[i] = {VelocityBC::velocity,
-                  bottom_speed(ax.faces()[i], ax.faces()[i + 1], out.R_S, out.split_width, out.omega0, smooth)};
-  s.g_xlo.assign(ay.n(), {});
-  s.g_xhi.assign(ay.n(), {});
-  s.g_ylo.assign(ax.n(), {});
-  s.g_yhi.assign(ax.n(), {});
-  s.w_scale = std::abs(out.omega0);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) s.P[i + nx * j] = c_.pressure.P_top + m.phi * m.drho * c_.G * (geo.H - ay.centres()[j]);
+  s.P_min = c_.pressure.P_min;
+  s.w_bc.x_lo.assign(ny, {VelocityBC::velocity, omega0});  // shaft
+  s.w_bc.x_hi.assign(ny, {VelocityBC::velocity, 0.0});     // outer wall
+  s.w_bc.y_hi.assign(nx, {VelocityBC::free, 0.0});         // free surface or frictionless plate
+  const bool smooth = geo.split_profile == SplitProfile::smooth;
+  s.w_bc.y_lo.resize(nx);
+  for (int i = 0; i < nx; ++i)
+    s.w_bc.y_lo[i] = {VelocityBC::velocity,
+                      bottom_speed(ax.faces()[i], ax.faces()[i + 1], geo.R_S, geo.split_width, omega0, smooth)};
+  s.g_bc.x_lo.assign(ny, {});
+  s.g_bc.x_hi.assign(ny, {});
+  s.g_bc.y_lo.assign(nx, {});
+  s.g_bc.y_hi.assign(nx, {});
+  s.w_scale = std::abs(omega0);
 
   // Nominal fluidity: a band of a few grains shearing at omega0 R_S over its width, at mu ~ mu_s.
-  out.g_nominal = std::abs(out.omega0) * out.R_S / (10.0 * m.d) / m.mu_s;
+  out.g_nominal = std::abs(omega0) * geo.R_S / (10.0 * m.d) / m.mu_s;
   // First guess: a vertical band at R_S of width H/4, uniform fluidity.
-  if (c.is_auto("initial.g")) c.resolve("initial.g", 1e-3 * out.g_nominal);
-  std::string kind = c.str("initial.kind");
-  if (kind == "auto") kind = c.str("case.mode") == "steady" ? "estimate" : "uniform";
-  const double g_est = 0.3 * out.g_nominal;
-  const double g0 = kind == "uniform" ? c.number("initial.g") : g_est;
-  require(std::isfinite(g0) && g0 > 0.0, "initial.g must be positive (1/s)");
-  const double width = std::max(0.25 * out.H, 2.0 * m.d);
-  auto state = [&](double g) {
-    std::vector<double> y(2 * n);
-    for (int j = 0; j < ay.n(); ++j)
-      for (int i = 0; i < ax.n(); ++i) {
-        const int cidx = i + ax.n() * j;
-        const double r = ax.centres()[i];
+  const double width = std::max(0.25 * geo.H, 2.0 * m.d);
+  auto state = [&](double gv) {
+    std::vector<double> y(2L * n);
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const int c = i + nx * j;
         // w is algebraic (IDACalcIC recomputes it), but a start that meets the walls helps its Newton
-        y[AntiPlaneModel2D::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
-        y[AntiPlaneModel2D::iu(cidx)] = std::log(g);
+        y[AntiPlaneModel::iw(c)] = omega0 * 0.5 * std::erfc((ax.centres()[i] - geo.R_S) / width);
+        y[AntiPlaneModel::iu(c)] = std::log(gv);
       }
     return y;
   };
-  out.y_estimate = state(g_est);
-  out.y0 = kind == "uniform" ? state(g0) : out.y_estimate;
-  out.initial_desc = kind == "uniform" ? fmt::format("uniform g = {:.3g} 1/s", g0) : "estimate";
-
-  const std::vector<double>& pr = c.list("output.probes");
-  out.probes = pr.empty() ? std::vector<double>{0.5, 0.5, 0.8, 0.5, 0.8, 0.9, 1.0, 0.5} : pr;
-  require(out.probes.size() % 2 == 0, "output.probes: split_bottom takes pairs (r/R_S, z/H)");
-  for (std::size_t k = 0; k < out.probes.size(); k += 2) {
-    const double r = out.probes[k] * out.R_S, z = out.probes[k + 1] * out.H;
-    require(r >= out.R_shaft && r <= out.R_out && z >= 0.0 && z <= out.H,
-            fmt::format("output.probes: ({}, {}) lies outside the cell", out.probes[k], out.probes[k + 1]));
-  }
+  out.y_estimate = state(0.3 * out.g_nominal);
+  set_initial(out, state);
   return out;
 }
+
+SplitBottom::Diag SplitBottom::diagnose(const AntiPlaneModel& m, const double* y, bool band) const {
+  Diag d;
+  const auto b = m.boundary_fluxes(y);
+  const double two_pi = 2.0 * std::numbers::pi;
+  // torque applied on the material through a face: -2 pi Phi on low faces, +2 pi Phi on high faces
+  for (double phi : b.x_lo) d.torque_drive += -two_pi * phi;  // shaft (rotating)
+  for (double phi : b.x_hi) d.torque_still += two_pi * phi;   // outer wall
+  for (double phi : b.y_hi) d.torque_still += two_pi * phi;   // free top (zero)
+  // Bottom faces: the driving part is r < R_S + w/2 (disk and ramp), the still ring beyond. A face
+  // that straddles that radius is apportioned by length, so that the split of the torque varies
+  // continuously with the grid instead of jumping when a face end crosses the ramp end
+  // (docs/model.md section 6).
+  const double r_end = c_.geometry.R_S + 0.5 * c_.geometry.split_width;
+  const auto& rf = m.x_axis().faces();
+  for (int i = 0; i < m.nx(); ++i) {
+    const double t = -two_pi * b.y_lo[i];
+    const double f = std::clamp((r_end - rf[i]) / (rf[i + 1] - rf[i]), 0.0, 1.0);
+    d.torque_drive += f * t;
+    d.torque_still += (1.0 - f) * t;
+  }
+  d.imbalance = (d.torque_drive + d.torque_still) / std::abs(d.torque_drive);
+  for (int c = 0; c < m.cells(); ++c) d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel::iu(c)]));
+  if (!band) return d;
+  const auto& rc = m.x_axis().centres();
+  const auto& zc = m.y_axis().centres();
+  const double H = c_.geometry.H;
+  std::vector<double> v(m.cells());
+  for (int c = 0; c < m.cells(); ++c) v[c] = y[AntiPlaneModel::iw(c)] / c_.drive.omega0;
+  std::vector<double> mid(rc.size());
+  for (std::size_t i = 0; i < rc.size(); ++i) mid[i] = bilinear(rc, zc, v, rc[i], 0.5 * H, false);
+  d.fit = fit_erf_band(rc, mid);
+  auto dome = [&](double r) {
+    std::vector<double> prof(zc.size());
+    for (std::size_t j = 0; j < zc.size(); ++j) prof[j] = bilinear(rc, zc, v, r, zc[j], false);
+    return crossing_height(zc, prof, 0.5);
+  };
+  d.dome_05 = dome(0.5 * c_.geometry.R_S);
+  d.dome_08 = dome(0.8 * c_.geometry.R_S);
+  return d;
+}
+
+std::vector<NamedScalar> SplitBottom::series_scalars(const AntiPlaneModel& m, const double* y) const {
+  const Diag d = diagnose(m, y, true);
+  // a profile that cannot be fitted (e.g. at the start) is recorded as 0, not NaN
+  const double R_c = d.fit.ok && std::isfinite(d.fit.R_c) ? d.fit.R_c : 0.0;
+  const double delta = d.fit.ok && std::isfinite(d.fit.delta) ? d.fit.delta : 0.0;
+  return {{"torque_drive", "N m", d.torque_drive}, {"torque_still", "N m", d.torque_still},
+          {"max_g", "1/s", d.max_g},               {"R_c", "m", R_c},
+          {"delta", "m", delta}};
+}
+
+// omega/omega0 at the probe points of a state
+std::vector<double> SplitBottom::probe_values(const AntiPlaneModel& m, const std::vector<double>& y) const {
+  std::vector<double> v(m.cells());
+  for (int c = 0; c < m.cells(); ++c) v[c] = y[AntiPlaneModel::iw(c)] / c_.drive.omega0;
+  const auto pr = probes();
+  std::vector<double> out;
+  for (std::size_t k = 0; k < pr.size(); k += 2)
+    out.push_back(bilinear(m.x_axis().centres(), m.y_axis().centres(), v, pr[k] * c_.geometry.R_S,
+                           pr[k + 1] * c_.geometry.H, false));
+  return out;
+}
+
+void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx,
+                         nlohmann::json& s, ResultData& data) const {
+  const auto& geo = c_.geometry;
+  const Diag d = diagnose(m, y.data(), true);
+  s["w_wall"] = c_.drive.omega0;
+  s["H_m"] = geo.H;
+  s["R_S_m"] = geo.R_S;
+  s["P_top_Pa"] = c_.pressure.P_top;
+  s["torque_drive_Nm"] = d.torque_drive;
+  s["torque_still_Nm"] = d.torque_still;
+  s["torque_imbalance"] = d.imbalance;
+  s["max_g_per_s"] = d.max_g;
+  // A fit that did not converge has no meaningful parameters: reported as null (with the flags).
+  auto fitted = [&](double v) { return d.fit.ok ? number_or_null(v) : nlohmann::json(nullptr); };
+  s["band_fit"] = {{"R_c_m", fitted(d.fit.R_c)}, {"delta_m", fitted(d.fit.delta)}, {"A0", fitted(d.fit.A0)},
+                   {"rms", fitted(d.fit.rms)},   {"ok", d.fit.ok},                  {"ill_conditioned", d.fit.ill_conditioned}};
+  s["dome_height_m"] = {{"r_0.5R_S", number_or_null(d.dome_05)}, {"r_0.8R_S", number_or_null(d.dome_08)}};
+  s["grid"] = {{"nr", m.nx()}, {"nz", m.ny()}, {"min_dr_m", m.x_axis().min_width()}, {"min_dz_m", m.y_axis().min_width()}};
+
+  const Fields f = m.fields(y.data());
+  const auto& rc = m.x_axis().centres();
+  const auto& zc = m.y_axis().centres();
+  const int nc = m.cells();
+  std::vector<double> w_norm(nc), ln_g(nc);
+  for (int k = 0; k < nc; ++k) {
+    w_norm[k] = f.w[k] / c_.drive.omega0;
+    ln_g[k] = std::log(f.g[k]);
+  }
+  const auto pr = probes();
+  nlohmann::json probes = nlohmann::json::array();
+  for (std::size_t k = 0; k < pr.size(); k += 2) {
+    const double r = pr[k] * geo.R_S, z = pr[k + 1] * geo.H;
+    probes.push_back({{"r_over_R_S", pr[k]},
+                      {"z_over_H", pr[k + 1]},
+                      {"w_norm", bilinear(rc, zc, w_norm, r, z, false)},
+                      {"g_per_s", std::exp(bilinear(rc, zc, ln_g, r, z, false))},
+                      {"mu", bilinear(rc, zc, f.mu, r, z, false)}});
+  }
+  // Richardson extrapolation of the probe values from the last two sequencing levels (grids
+  // refined by 2 with the same mapping, second order): q + (q - q_coarse)/3, and the size of the
+  // correction as an error estimate of the fine-grid value. Only for an exact ratio of 2.
+  if (ctx.coarse_model && 2 * ctx.coarse_model->nx() == m.nx() && 2 * ctx.coarse_model->ny() == m.ny()) {
+    const std::vector<double> qc = probe_values(*ctx.coarse_model, *ctx.coarse_y);
+    for (std::size_t k = 0; k < probes.size() && k < qc.size(); ++k) {
+      const double q = probes[k]["w_norm"].get<double>();
+      probes[k]["w_norm_richardson"] = q + (q - qc[k]) / 3.0;
+      probes[k]["w_norm_error_estimate"] = std::abs(q - qc[k]) / 3.0;
+    }
+  }
+  s["probes"] = probes;
+
+  data.string_attrs["geometry"] = "axisymmetric";
+  data.string_attrs["coordinate"] = "r,z";
+  data.string_attrs["top"] = c_.pressure.P_top > 0.0 ? "plate" : "free";
+  data.double_attrs["R_S"] = geo.R_S;
+  data.double_attrs["R_shaft"] = geo.R_shaft;
+  data.double_attrs["R_out"] = geo.R_out;
+  data.double_attrs["H"] = geo.H;
+  data.double_attrs["split_width"] = geo.split_width;
+  data.double_attrs["P_top"] = c_.pressure.P_top;
+  data.grid = {{"r_centres", "m", rc}, {"z_centres", "m", zc}, {"r_faces", "m", m.x_axis().faces()},
+               {"z_faces", "m", m.y_axis().faces()}};
+  data.field_shape = {static_cast<std::size_t>(m.ny()), static_cast<std::size_t>(m.nx())};
+}
+
+std::string SplitBottom::describe() const {
+  const SceneGrid sg = discretize();
+  const Axis ax(sg.spec.x_axis), ay(*sg.spec.y_axis);
+  const auto& geo = c_.geometry;
+  std::string t;
+  t += fmt::format("# grid: {} x {} cells (r x z) on [{:.6g}, {:.6g}] x [0, {:.6g}] m; dr {:.4g} to {:.4g} m, "
+                   "dz {:.4g} to {:.4g} m\n",
+                   ax.n(), ay.n(), ax.lo(), ax.hi(), ay.hi(), ax.min_width(), ax.max_width(), ay.min_width(),
+                   ay.max_width());
+  t += fmt::format("# unknowns: {} (omega and ln g per cell), sparse Jacobian (KLU, AMD ordering)\n", 2L * ax.n() * ay.n());
+  t += fmt::format("# pressure: {:.6g} Pa at the top to {:.6g} Pa at the bottom; floor in I: {:.6g} Pa\n",
+                   c_.pressure.P_top, sg.spec.P.front(), sg.spec.P_min);
+  t += fmt::format("# top: {}; split: width {:.4g} m about R_S = {:.4g} m\n",
+                   c_.pressure.P_top > 0 ? "plate (P_top, no shear traction)" : "free surface", geo.split_width, geo.R_S);
+  return t;
+}
+
+}  // namespace
+
+std::unique_ptr<Scene> make_split_bottom(const CaseConfig& c) { return std::make_unique<SplitBottom>(c); }
 
 }  // namespace ngf

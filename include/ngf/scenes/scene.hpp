@@ -1,44 +1,109 @@
-// Scene recipes: from a case, build the grid, pressure, body force, boundary conditions, scales
-// and initial state of one of the 1D scenes (planar shear, annular Couette, inclined chute).
+// A scene is one of the flows of docs/model.md section 5, built from a typed case: it provides
+// the grid, the model specification on any grid of its family (for grid sequencing), the
+// initial state, and its own diagnostics and outputs. The Simulation (sim/) runs any scene the
+// same way; a new scene is one class here and one line in Scene::create.
 #pragma once
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
+#include "ngf/io/hdf5_writer.hpp"
 #include "ngf/model/antiplane_model.hpp"
 
 namespace ngf {
 
-struct SceneSetup {
-  std::string scene;          // planar_shear | annular | chute
-  AntiPlaneSpec spec;
-  std::string coordinate;     // "y" or "r"
-  std::string w_name, w_unit; // "v_x" m/s or "omega" rad/s
-  int drive_side = 1;         // wall whose traction/torque is reported (0 low, 1 high)
-  double P_drive_wall = 0.0;  // pressure at that wall (Pa)
-  double w_wall_nominal = 1;  // velocity scale known before the solve
-  double g_nominal = 1;       // fluidity scale of the drive (1/s)
-  std::vector<double> y0;     // initial state (guess for a steady solve)
-  // The scene's estimate (initial.kind = "estimate"): local solution with non-local creep,
-  // velocities consistent with it. Equal to y0 unless initial.kind = "uniform".
-  std::vector<double> y_estimate;
-  std::string initial_desc;   // what y0 is, for the solve path ("uniform g = 1e-12 1/s")
-  std::vector<double> probes; // probe positions (m)
+// Cells per direction; ny = 0 for a scene that is one column of cells (1D).
+struct GridSize {
+  int nx = 0, ny = 0;
+  bool two_d() const { return ny > 0; }
+  long cells() const { return static_cast<long>(nx) * (ny > 0 ? ny : 1); }
+  std::string name() const;  // "400 cells" or "120x60"
+  bool operator==(const GridSize&) const = default;
 };
 
-// The material of a case (preset filled in, values validated; "auto" keys resolved in the case).
-Material scene_material(Case& c);
-
-// Builds the scene and records computed "auto" values in the case (for the resolved case).
-SceneSetup build_scene(Case& c);
-
-// Local (A = 0) solution of a 1D scene: the stress profile follows from momentum balance, the
-// shear rate from the inverted local rheology, the velocity from integrating it from the fixed
-// wall; for a speed-driven wall the wall stress is found by bisection to match the wall speed.
-struct LocalSolution {
-  std::vector<double> w, g, mu, gdot;
-  double wall_flux = 0.0;  // a tau at the high end (1 or r^2 times tau_xy)
+// The scene on one grid: what a solve starts from.
+struct SceneGrid {
+  GridSize size;
+  ModelSpec spec;
+  double g_nominal = 1.0;          // fluidity scale of the drive (1/s)
+  double initial_g = 0.0;          // initial.g, resolved (1e-3 g_nominal when "auto") (1/s)
+  std::vector<double> y0;          // initial state of a transient, first guess of a steady solve
+  std::vector<double> y_estimate;  // the scene's own estimate (= y0 unless initial.kind = uniform)
+  std::string initial_desc;        // what y0 is, for the solve path ("estimate", "uniform g = ...")
 };
-LocalSolution local_solution(const AntiPlaneSpec& spec);
+
+// A named scalar of a state, with its unit (a time-series entry of a transient).
+struct NamedScalar {
+  std::string name, unit;
+  double value = 0.0;
+};
+
+// What a finished solve hands to the scene's report besides the state.
+struct ReportContext {
+  const std::vector<double>* coarse_y = nullptr;       // the state of the last coarser sequencing level
+  const AntiPlaneModel* coarse_model = nullptr;        // and its model (nullptr: none)
+};
+
+class Scene {
+ public:
+  virtual ~Scene() = default;
+  // The scene of a case (throws InputError when the case and the scene disagree).
+  static std::unique_ptr<Scene> create(const CaseConfig& c);
+
+  const CaseConfig& config() const { return c_; }
+  SceneKind kind() const { return c_.scene; }
+
+  // The grid of the case and the next coarser level of grid sequencing (nullopt: the coarsest).
+  virtual GridSize grid() const = 0;
+  virtual std::optional<GridSize> coarser(const GridSize& g) const = 0;
+  // The scene on a grid with the given form (the case's form, or dynamic for the reduced
+  // form's start): specification, scales and initial state.
+  virtual SceneGrid discretize(const GridSize& g, Form form) const = 0;
+  SceneGrid discretize() const { return discretize(grid(), c_.form); }
+
+  // Values only the scene can resolve ("initial.g"), for the resolved case.
+  ResolvedValues resolved() const;
+
+  // Names and unit of the velocity unknown: ("v_x", "m/s") or ("omega", "rad/s").
+  virtual std::string w_name() const = 0;
+  virtual std::string w_unit() const = 0;
+  // The normalising velocity of a state (the driving wall's speed, or the fastest speed).
+  virtual double w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const = 0;
+
+  // Scalars recorded at every output time of a transient (besides the steady measure).
+  virtual std::vector<NamedScalar> series_scalars(const AntiPlaneModel& m, const double* y) const = 0;
+  // The scene's entries of the summary and of the result file for a final state: diagnostics
+  // (wall stress, torques, band fit, ...), probes, grid description and attributes. The
+  // common fields (w, w_norm, g, mu, P, gdot, I, xi, g_loc) are written by the Simulation.
+  virtual void report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx,
+                      nlohmann::json& summary, ResultData& data) const = 0;
+  // Why the scene has no flowing steady state, when the case alone tells (else `fallback`).
+  virtual std::string no_flow_advice(const std::string& fallback) const { return fallback; }
+  // Lines for `ngf describe` (grid, pressure range, scales; a chute's H_stop).
+  virtual std::string describe() const = 0;
+
+ protected:
+  explicit Scene(CaseConfig c) : c_(std::move(c)) {}
+  // initial.kind resolved by the mode: the estimate for steady solves, a uniform g otherwise.
+  bool uniform_start() const;
+  // y0 and the description from the estimate and a uniform state builder.
+  template <class UniformFn>
+  void set_initial(SceneGrid& s, UniformFn uniform) const {
+    s.initial_g = c_.initial.g ? *c_.initial.g : 1e-3 * s.g_nominal;
+    if (uniform_start()) {
+      s.y0 = uniform(s.initial_g);
+      s.initial_desc = uniform_desc(s.initial_g);
+    } else {
+      s.y0 = s.y_estimate;
+      s.initial_desc = "estimate";
+    }
+  }
+  static std::string uniform_desc(double g);
+
+  CaseConfig c_;
+};
 
 }  // namespace ngf

@@ -1,25 +1,18 @@
 // `ngf bench`: wall time of the steady solve and of the transient start-up to steady state for
-// each 1D scene, as minimum over repeats and as a multiple of one factorisation plus solve
+// each shipped single-run case (1D at n cells, the split-bottom cell on its own grid), as minimum over repeats and as a multiple of one factorisation plus solve
 // of the same Jacobian measured in the same run.
 #pragma once
 #include <string>
 #include <vector>
 
 namespace ngf {
-class Case;
+struct CaseConfig;
 // The cost floor of a case's scene and grid: the wall time of one Jacobian evaluation,
 // factorisation and solve at state y (minimum of `repeats`; 0: 20 in 1D, 5 in 2D).
-double cost_floor(Case& c, const std::vector<double>& y, int repeats = 0);
+double cost_floor(const CaseConfig& c, const std::vector<double>& y, int repeats = 0);
 
 // Runs the benchmark on the shipped cases in `cases_dir`; prints a table, writes CSV to `csv_path`.
 int run_bench(const std::string& cases_dir, const std::string& csv_path, int repeats, long n_cells);
-
-// Accuracy per cost of the steady split-bottom solve (H = 50 mm unconfined, split_width = d):
-// max probe error of omega/omega0 (plain and Richardson-extrapolated) against a reference from
-// 320 x 160 and 480 x 240 cells (Richardson, computed once and cached in `reference_path` with its
-// provenance), wall time (minimum of `repeats`) and its multiple of one factorisation plus solve.
-int run_bench_sbsc(const std::string& case_path, const std::string& csv_path, const std::string& reference_path,
-                   int repeats);
 
 // The work-precision benchmark (`ngf bench --wp`): for every single-run case in `cases_dir` (or
 // those named in `only`): a steady grid-refinement sweep per solver strategy against a cached

@@ -1,7 +1,7 @@
 // Shear-band diagnostics: Levenberg-Marquardt fit of omega/omega0 = (A0/2)[erf((R_c - r)/delta) + 1]
 // to a radial profile (parameters R_c/L, ln delta, A0 internally, L = data range), with the
 // ill-conditioning flags of band_fit.hpp, and the first level crossing of a vertical profile.
-#include "ngf/sim/band_fit.hpp"
+#include "ngf/scenes/band_fit.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
 
 namespace ngf {
 
@@ -20,10 +20,10 @@ struct CheckReport {
 
 // Runs the check. Throws InputError for bad input; solver failures of a stage are reported in the
 // JSON (stage failed) and make the check fail.
-CheckReport run_check(const Case& c);
+CheckReport run_check(const CaseConfig& c);
 
 // Runs the check and writes DIR/check.json, DIR/check_fields.h5 (the three solutions' w and g and
 // the validity field on the grid, for scripts/plot_check.py).
-CheckReport run_check_and_write(const Case& c, const std::string& dir);
+CheckReport run_check_and_write(const CaseConfig& c, const std::string& dir);
 
 }  // namespace ngf

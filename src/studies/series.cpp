@@ -1,5 +1,5 @@
-// Series runs (see include/ngf/sim/series.hpp).
-#include "ngf/sim/series.hpp"
+// Series runs (see include/ngf/studies/series.hpp).
+#include "ngf/studies/series.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -11,11 +11,9 @@
 
 #include "ngf/errors.hpp"
 #include "ngf/io/hdf5_writer.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/sim/simulation.hpp"
 
 namespace ngf {
-
-bool is_series(const Case& c) { return !c.str("series.key").empty(); }
 
 namespace {
 
@@ -37,22 +35,20 @@ std::string value_tag(double v) {
 
 }  // namespace
 
-int run_series(const Case& base, const std::string& dir, int threads) {
-  const std::string key = base.str("series.key");
-  const std::vector<double>& values = base.list("series.values");
-  if (key.rfind("series.", 0) == 0 || key.rfind("case.", 0) == 0)
-    throw InputError("series.key = \"" + key + "\": a series cannot sweep case.* or series.* keys");
-  if (values.empty()) throw InputError("series.key is set but series.values is empty");
+int run_series(const CaseConfig& base, const std::string& dir, int threads) {
+  const std::string& key = base.series.key;
+  const std::vector<double>& values = base.series.values;
   const std::string short_key = key.substr(key.find('.') + 1);
   std::vector<Member> members(values.size());
-  std::vector<Case> cases;
+  std::vector<CaseConfig> cases;
   for (std::size_t k = 0; k < values.size(); ++k) {
     Member& m = members[k];
     m.value = values[k];
     m.value_text = fmt::format("{}", values[k]);
-    m.name = fmt::format("{}_{}{}", base.name(), short_key, value_tag(values[k]));
+    m.name = fmt::format("{}_{}{}", base.name, short_key, value_tag(values[k]));
     // the member is the base case with the key set, named after the value, without the series
-    Case c = base.with(key + "=" + m.value_text).with("case.name=\"" + m.name + "\"").with("series.key=\"\"");
+    // (validated again as a case of its own: a value may be out of range for the key)
+    CaseConfig c = with_overrides(base, {key + "=" + m.value_text, "case.name=\"" + m.name + "\"", "series.key=\"\""});
     for (std::size_t j = 0; j < k; ++j)
       if (members[j].name == m.name)
         throw InputError(fmt::format("series.values: {} appears twice (members must differ)", m.value_text));
@@ -69,10 +65,9 @@ int run_series(const Case& base, const std::string& dir, int threads) {
       Member& m = members[k];
       const std::string mdir = (std::filesystem::path(dir) / m.name).string();
       try {
-        Case c = cases[k];
         std::error_code ec;
         std::filesystem::remove(std::filesystem::path(mdir) / "error.json", ec);
-        const RunOutput r = run_and_write(c, mdir);
+        const RunResult r = run_and_write(cases[k], mdir);
         m.summary = r.summary;
       } catch (const std::exception& e) {
         m.error = e.what();
@@ -139,7 +134,7 @@ int run_series(const Case& base, const std::string& dir, int threads) {
   std::filesystem::create_directories(dir);
   write_text_atomic((std::filesystem::path(dir) / "series.csv").string(), csv);
   write_text_atomic((std::filesystem::path(dir) / "series.json").string(),
-                    nlohmann::ordered_json({{"case", base.name()}, {"key", key}, {"members", table}}).dump(2) + "\n");
+                    nlohmann::ordered_json({{"case", base.name}, {"key", key}, {"members", table}}).dump(2) + "\n");
   return failed;
 }
 

@@ -24,12 +24,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
+#include "ngf/discretization/interpolation.hpp"
 #include "ngf/errors.hpp"
 #include "ngf/io/hdf5_writer.hpp"
-#include "ngf/scenes/split_bottom.hpp"
-#include "ngf/sim/bench.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/sim/simulation.hpp"
+#include "ngf/studies/bench.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 #include "ngf/version.hpp"
 
@@ -80,12 +80,14 @@ std::string today() {
 }
 
 // The scene's main summary scalar: what a researcher reads off first.
-std::string main_scalar(const Case& c) {
-  const std::string& s = c.scene();
-  if (s == "split_bottom") return "torque_drive_Nm";
-  if (s == "chute") return "flow_rate_m2_per_s";
-  const bool speed = c.str("drive.kind") == "speed";
-  if (s == "annular") return speed ? "torque_per_height_N" : "flow_rate_m2_per_s";
+std::string main_scalar(const CaseConfig& c) {
+  const bool speed = c.drive.kind == DriveKind::speed;
+  switch (c.scene) {
+    case SceneKind::split_bottom: return "torque_drive_Nm";
+    case SceneKind::chute: return "flow_rate_m2_per_s";
+    case SceneKind::annular: return speed ? "torque_per_height_N" : "flow_rate_m2_per_s";
+    case SceneKind::planar_shear: break;
+  }
   return speed ? "wall_shear_stress_Pa" : "flow_rate_m2_per_s";
 }
 
@@ -96,7 +98,7 @@ struct Solution {
   double best = INFINITY;  // minimum solve wall time (s)
   long newton = 0, steps = 0;
   double scalar = NAN;
-  RunOutput out;
+  RunResult out;
 };
 
 std::string status_text(const std::string& what) {
@@ -128,18 +130,11 @@ struct Samples {
 Samples sample_points(const Study& st, const Grid& coarsest) {
   std::vector<std::string> sets = coarsest.sets();
   sets.push_back("series.key=\"\"");
-  Case c = Case::load_file(st.path, sets);
+  Simulation sim(load_case_file(st.path, sets));
+  sim.setup();
   Samples s;
-  if (st.two_d) {
-    const SplitBottomSetup scene = build_split_bottom(c);
-    const AntiPlaneModel2D model(scene.spec);
-    s.x = model.x_axis().centres();
-    s.z = model.y_axis().centres();
-  } else {
-    const SceneSetup scene = build_scene(c);
-    const AntiPlaneModel model(scene.spec);
-    s.x = model.axis().centres();
-  }
+  s.x = sim.model().x_axis().centres();
+  if (st.two_d) s.z = sim.model().y_axis().centres();
   return s;
 }
 
@@ -173,9 +168,9 @@ Solution timed_run(const Study& st, const std::vector<std::string>& sets, int re
   Solution sol;
   double spent = 0.0;
   for (int r = 0; r < repeats; ++r) {
-    Case c = Case::load_file(st.path, sets);
+    const CaseConfig c = load_case_file(st.path, sets);
     try {
-      RunOutput out = run_case(c);
+      RunResult out = Simulation(c).run();
       const double t = out.summary["solve_wall_time_s"].get<double>();
       spent += t;
       if (t < sol.best) sol.best = t;
@@ -330,7 +325,7 @@ class WorkPrecision {
 double WorkPrecision::floor_of(const Study& st, const Grid& g, const std::vector<double>& y) {
   const std::string key = st.name + "/" + g.name();
   if (auto it = floors_.find(key); it != floors_.end()) return it->second;
-  Case c = Case::load_file(st.path, concat(g.sets(), {"series.key=\"\""}));
+  const CaseConfig c = load_case_file(st.path, concat(g.sets(), {"series.key=\"\""}));
   return floors_[key] = cost_floor(c, y);
 }
 
@@ -588,11 +583,11 @@ int WorkPrecision::run() {
   std::sort(files.begin(), files.end());
   std::vector<Study> studies;
   for (const auto& f : files) {
-    const Case c = Case::load_file(f.string());
-    if (!c.str("series.key").empty()) continue;  // series: their single-run counterparts are benchmarked
+    const CaseConfig c = load_case_file(f.string());
+    if (c.is_series()) continue;  // series: their single-run counterparts are benchmarked
     const std::string name = f.stem().string();
     if (!opt_.only.empty() && std::find(opt_.only.begin(), opt_.only.end(), name) == opt_.only.end()) continue;
-    studies.push_back({name, f.string(), c.scene(), read_text(f.string()), main_scalar(c), c.scene() == "split_bottom"});
+    studies.push_back({name, f.string(), to_string(c.scene), read_text(f.string()), main_scalar(c), is_2d(c.scene)});
   }
   for (const auto& o : opt_.only)
     if (std::none_of(studies.begin(), studies.end(), [&](const Study& s) { return s.name == o; }))

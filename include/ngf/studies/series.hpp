@@ -4,15 +4,12 @@
 #pragma once
 #include <string>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
 
 namespace ngf {
 
-// True if the case declares a series.
-bool is_series(const Case& c);
-
 // Runs every member; returns the number of members that failed (their errors are in the table).
 // `threads` <= 0: one per hardware thread.
-int run_series(const Case& base, const std::string& dir, int threads = 0);
+int run_series(const CaseConfig& base, const std::string& dir, int threads = 0);
 
 }  // namespace ngf

@@ -1,6 +1,6 @@
 // `ngf check` (see include/ngf/sim/check.hpp).
 //
-// Stages (each a run_case on a copy of the case, so each uses exactly the solve path of `ngf run`):
+// Stages (each a Simulation of a copy of the case, so each uses exactly the solve path of `ngf run`):
 //   1 "ida":     case.mode = transient-to-steady, solver.polish = true (IDA until the steady-state
 //                detector fires, then a KINSOL polish), form dynamic;
 //   2 "kinsol":  case.mode = steady, form dynamic (direct KINSOL, grid sequencing as configured);
@@ -31,7 +31,7 @@
 //  * validity_gloc: |g - g_loc| / g_loc where mu > mu_s; -1 (not applicable) elsewhere, so that the
 //    written field holds no NaN.
 //  Summarised as the fraction of cells with validity < 0.1.
-#include "ngf/sim/check.hpp"
+#include "ngf/studies/check.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -44,13 +44,8 @@
 #include "ngf/errors.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/physics/rheology.hpp"
-#include "ngf/scenes/scene.hpp"
-#include "ngf/scenes/split_bottom.hpp"
-#include "ngf/sim/runner.hpp"
-#include "ngf/sim/series.hpp"
-#include "ngf/solvers/ida_driver.hpp"
+#include "ngf/sim/simulation.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
-#include "run_common.hpp"
 
 namespace ngf {
 
@@ -62,18 +57,18 @@ struct Stage {
   std::string name;
   bool ok = false;
   std::string error;
-  RunOutput out;
+  RunResult out;
   double seconds = 0;
 };
 
-Stage run_stage(const std::string& name, Case c) {
+Stage run_stage(const std::string& name, const CaseConfig& c) {
   Stage s;
   s.name = name;
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    s.out = run_case(c);
-    s.ok = s.out.state == "steady" && s.out.converged;
-    if (!s.ok) s.error = fmt::format("ended in state '{}' (converged = {})", s.out.state, s.out.converged);
+    s.out = Simulation(c).run();
+    s.ok = s.out.state == EndState::steady && s.out.converged;
+    if (!s.ok) s.error = fmt::format("ended in state '{}' (converged = {})", to_string(s.out.state), s.out.converged);
   } catch (const SolverError& e) {
     s.ok = false;
     s.error = e.what();
@@ -82,7 +77,7 @@ Stage run_stage(const std::string& name, Case c) {
   return s;
 }
 
-const std::vector<double>* field(const RunOutput& r, const std::string& name) {
+const std::vector<double>* field(const RunResult& r, const std::string& name) {
   for (const auto& f : r.data.fields)
     if (f.name == name) return &f.values;
   return nullptr;
@@ -100,7 +95,7 @@ struct FieldDiff {
 };
 
 // (a - b) normalised by w_wall and by max g of b.
-FieldDiff field_diff(const RunOutput& a, const RunOutput& b, double w_wall) {
+FieldDiff field_diff(const RunResult& a, const RunResult& b, double w_wall) {
   FieldDiff d;
   const auto &wa = *field(a, "w"), &wb = *field(b, "w"), &ga = *field(a, "g"), &gb = *field(b, "g");
   const double gmax = max_abs(gb);
@@ -184,69 +179,57 @@ struct Stability {
   std::string message;
 };
 
-Stability stability_check(Case c, const std::vector<double>& y_ss, double w_wall, double eps, double tol) {
+// IDA restarted from the steady state with ln g perturbed by a smooth pattern, run until the
+// steady measure falls below solver.ss_tol (or g collapses), then polished by KINSOL.
+Stability stability_check(const CaseConfig& base, const std::vector<double>& y_ss, double w_wall, double eps,
+                          double tol) {
   Stability st;
   st.ran = true;
-  c = c.with("case.mode=\"transient-to-steady\"").with("case.form=\"dynamic\"");
-  std::unique_ptr<DaeSystem> model;
-  std::vector<double> pattern;  // per cell, in [-1, 1]
-  double g_nominal = 1, t0 = 1;
+  CaseConfig c = base;
+  c.mode = Mode::transient;  // stopped by the detector below; the polish is part of the check
+  c.form = Form::dynamic;
+  c.output.snapshots = false;
+  c.solver.output_times = {c.solver.t_end};
+  Simulation sim(c);
+  sim.setup();
+  const AntiPlaneModel& m = sim.model();
   auto unit = [](const std::vector<double>& faces, double x) { return (x - faces.front()) / (faces.back() - faces.front()); };
-  if (c.scene() == "split_bottom") {
-    const SplitBottomSetup s = build_split_bottom(c);
-    auto m = std::make_unique<AntiPlaneModel2D>(s.spec);
-    for (int j = 0; j < m->ny(); ++j)
-      for (int i = 0; i < m->nx(); ++i)
-        pattern.push_back(std::cos(std::numbers::pi * unit(m->x_axis().faces(), m->x_axis().centres()[i])) *
-                          std::cos(std::numbers::pi * unit(m->y_axis().faces(), m->y_axis().centres()[j])));
-    g_nominal = s.g_nominal;
-    t0 = s.spec.material.t0;
-    model = std::move(m);
-  } else {
-    const SceneSetup s = build_scene(c);
-    auto m = std::make_unique<AntiPlaneModel>(s.spec);
-    for (int i = 0; i < m->n(); ++i)
-      pattern.push_back(std::cos(std::numbers::pi * unit(m->axis().faces(), m->axis().centres()[i])));
-    g_nominal = s.g_nominal;
-    t0 = s.spec.material.t0;
-    model = std::move(m);
-  }
+  std::vector<double> pattern;  // per cell, in [-1, 1]
+  for (int j = 0; j < m.ny(); ++j)
+    for (int i = 0; i < m.nx(); ++i) {
+      double p = std::cos(std::numbers::pi * unit(m.x_axis().faces(), m.x_axis().centres()[i]));
+      if (!m.one_dimensional()) p *= std::cos(std::numbers::pi * unit(m.y_axis().faces(), m.y_axis().centres()[j]));
+      pattern.push_back(p);
+    }
   const long nc = static_cast<long>(pattern.size());
-  double arrest_log_g = 0;
-  const KinsolOptions kopt = detail::kinsol_options(c, g_nominal, arrest_log_g);
-  IdaOptions iopt = detail::ida_options(c, t0);
-  iopt.output_times = {iopt.t_end};
-  const double ss_tol = c.number("solver.ss_tol");
   std::vector<double> y0 = y_ss;
-  for (long k = 0; k < nc; ++k) y0[2 * k + 1] += eps * pattern[k];
+  for (long k = 0; k < nc; ++k) y0[AntiPlaneModel::iu(k)] += eps * pattern[k];
   auto dist = [&](const std::vector<double>& y, double& dw) {
     double du = 0;
     dw = 0;
     for (long k = 0; k < nc; ++k) {
-      du = std::max(du, std::abs(y[2 * k + 1] - y_ss[2 * k + 1]));
-      dw = std::max(dw, std::abs(y[2 * k] - y_ss[2 * k]) / std::abs(w_wall));
+      du = std::max(du, std::abs(y[AntiPlaneModel::iu(k)] - y_ss[AntiPlaneModel::iu(k)]));
+      dw = std::max(dw, std::abs(y[AntiPlaneModel::iw(k)] - y_ss[AntiPlaneModel::iw(k)]) / std::abs(w_wall));
     }
     return du;
   };
   double dw0 = 0;
   st.initial_dist = dist(y0, dw0);
-  bool arrested = false, steady = false;
-  auto monitor = [&](double, const double* yy, const double* yp) {
-    double mlg = -INFINITY;
-    for (long k = 0; k < nc; ++k) mlg = std::max(mlg, yy[2 * k + 1]);
-    if (mlg < arrest_log_g) return arrested = true;
-    if (detail::steady_measure(yp, model->size(), t0) < ss_tol) return steady = true;
-    return false;
-  };
+  auto detector = std::make_shared<SteadyDetector>(c.solver.ss_tol);
+  sim.add_observer(detector);
+  sim.set_initial_state(y0);
   try {
-    const IdaResult r = integrate(*model, y0, iopt, {}, monitor);
-    st.t_end = r.t;
-    st.steps = r.stats.steps;
-    st.collapsed = arrested;
-    st.reached_steady = steady;
-    st.end_dist = dist(r.y, st.end_dw);
-    if (steady) {
-      const KinsolResult k = kinsol_solve(*model, r.y, kopt);
+    sim.solve();
+    st.t_end = sim.t_final();
+    st.steps = sim.ida_stats().steps;
+    st.collapsed = sim.end_state() == EndState::arrested;
+    st.reached_steady = detector->fired() && !st.collapsed;
+    st.end_dist = dist(sim.state(), st.end_dw);
+    if (st.reached_steady) {
+      KinsolOptions kopt;
+      kopt.ftol = c.solver.ftol;
+      kopt.max_iters = c.solver.max_iters;
+      const KinsolResult k = kinsol_solve(m, sim.state(), kopt);
       st.polished = k.converged;
       if (k.converged) st.polished_dist = dist(k.y, st.polished_dw);
     }
@@ -276,7 +259,7 @@ struct Validity {
   double frac_below_0p1 = NAN, max_residual = NAN, median_residual = NAN;
 };
 
-Validity validity(const Material& m, const RunOutput& r) {
+Validity validity(const Material& m, const RunResult& r) {
   Validity v;
   const auto &mu = *field(r, "mu"), &I = *field(r, "I"), &g = *field(r, "g"), &gl = *field(r, "g_loc");
   const std::size_t n = mu.size();
@@ -308,39 +291,44 @@ struct Internal {
   bool have12 = false, have23 = false, have13 = false;
 };
 
-Internal check_internal(const Case& c_in) {
+Internal check_internal(const CaseConfig& c_in) {
   Internal in;
-  Case c = c_in;
+  CaseConfig c = c_in;
   ojson& J = in.rep.json;
   std::string series_note;
-  if (is_series(c)) {
-    const std::string key = c.str("series.key");
-    const std::vector<double> vals = c.list("series.values");
-    if (vals.empty()) throw InputError("series.key is set but series.values is empty");
-    const std::string v0 = fmt::format("{}", vals[0]);
-    c = c.with(key + "=" + v0).with("series.key=\"\"");
+  if (c.is_series()) {
+    const std::string key = c.series.key;
+    const std::string v0 = fmt::format("{}", c.series.values.at(0));
+    c = with_overrides(c, {key + "=" + v0, "series.key=\"\""});
     series_note = fmt::format("series case: checked on its first member, {} = {}", key, v0);
   }
-  Case base = c.with("output.snapshots=false");
-  const double ftol = c.number("solver.ftol");
+  CaseConfig base = c;
+  base.output.snapshots = false;
+  const double ftol = c.solver.ftol;
   const double tol12 = std::max(1e-6, 1e4 * ftol);
-  const double max_dw = c.number("check.max_dw_forms"), max_dg = c.number("check.max_dg_forms");
-  const bool do_stab = c.flag("check.stability");
-  const double eps = c.number("check.perturbation");
-  if (!(eps > 0 && eps < 1)) throw InputError("check.perturbation must lie in (0, 1)");
-  if (!(max_dw > 0) || !(max_dg > 0)) throw InputError("check.max_dw_forms and check.max_dg_forms must be positive");
+  const double max_dw = c.check.max_dw_forms, max_dg = c.check.max_dg_forms;
+  const bool do_stab = c.check.stability;
+  const double eps = c.check.perturbation;
 
-  const Case c1 = base.with("case.form=\"dynamic\"").with("case.mode=\"transient-to-steady\"").with("solver.polish=true");
-  const Case c2 = base.with("case.form=\"dynamic\"").with("case.mode=\"steady\"");
-  const Case c3 = base.with("case.mode=\"steady\"").with("case.form=\"reduced\"");
+  // the three stages differ from the case in mode, form and polish only
+  auto stage_case = [&](Mode mode, Form form) {
+    CaseConfig s = base;
+    s.mode = mode;
+    s.form = form;
+    if (mode == Mode::transient_to_steady) s.solver.polish = true;
+    return s;
+  };
+  const CaseConfig c1 = stage_case(Mode::transient_to_steady, Form::dynamic);
+  const CaseConfig c2 = stage_case(Mode::steady, Form::dynamic);
+  const CaseConfig c3 = stage_case(Mode::steady, Form::reduced);
   in.s1 = run_stage("ida", c1);
   in.s2 = run_stage("kinsol", c2);
   in.s3 = run_stage("reduced", c3);
   const Stage* ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : nullptr;
   if (ref) in.w_wall = ref->out.summary.value("w_wall", 1.0);
 
-  J["case"] = c_in.name();
-  J["scene"] = c.scene();
+  J["case"] = c_in.name;
+  J["scene"] = to_string(c.scene);
   if (!series_note.empty()) J["note"] = series_note;
   J["tolerances"] = {{"solver_ftol", ftol},
                      {"tol_12", tol12},
@@ -353,7 +341,7 @@ Internal check_internal(const Case& c_in) {
     ojson e = {{"stage", s->name}, {"ok", s->ok}, {"wall_s", s->seconds}};
     if (!s->error.empty()) e["error"] = s->error;
     if (!s->out.summary.is_null()) {
-      e["state"] = s->out.state;
+      e["state"] = to_string(s->out.state);
       e["solve_path"] = s->out.summary.value("solve_path", "");
       e["residual_max_norm"] = s->out.summary.value("residual_max_norm", NAN);
     }
@@ -379,7 +367,7 @@ Internal check_internal(const Case& c_in) {
     pass12 = in.d12.max_dw <= tol12 && in.d12.max_dg <= tol12 && sc_ok;
     if (!pass12 && (in.d12.max_dg > 0.1 || in.d12.max_dw > 0.1))
       j12["message"] = "the IDA steady limit and the direct KINSOL solve landed on different steady states (branches)";
-  } else if (in.s2.ok && !in.s1.ok && in.s1.out.state == "arrested") {
+  } else if (in.s2.ok && !in.s1.ok && in.s1.out.state == EndState::arrested) {
     j12["message"] = "IDA from the initial state collapsed to g = 0 (no flow) while KINSOL found a flowing state: "
                      "different branches";
   }
@@ -415,9 +403,7 @@ Internal check_internal(const Case& c_in) {
 
   // validity of the linearisation on the dynamic solution
   if (ref) {
-    Case cm = c;
-    const Material mat = c.scene() == "split_bottom" ? build_split_bottom(cm).spec.material : build_scene(cm).spec.material;
-    in.val = validity(mat, ref->out);
+    in.val = validity(c.material, ref->out);
     J["validity"] = {{"definition", "|R_reduced - R_dynamic| / (|mu_s - mu| + b I^alpha) on the dynamic steady state "
                                     "(the reduced equation's residual relative to its local terms)"},
                      {"fraction_below_0.1", in.val.frac_below_0p1},
@@ -452,7 +438,7 @@ Internal check_internal(const Case& c_in) {
   in.rep.passed = passed;
 
   // text table
-  std::string t = fmt::format("ngf check {} ({})\n", c_in.name(), c.scene());
+  std::string t = fmt::format("ngf check {} ({})\n", c_in.name, to_string(c.scene));
   if (!series_note.empty()) t += "  " + series_note + "\n";
   for (const Stage* s : {&in.s1, &in.s2, &in.s3})
     t += fmt::format("  stage {:<8} {:<4} {:7.3f} s  {}\n", s->name, s->ok ? "ok" : "FAIL", s->seconds,
@@ -482,9 +468,9 @@ Internal check_internal(const Case& c_in) {
 
 }  // namespace
 
-CheckReport run_check(const Case& c) { return check_internal(c).rep; }
+CheckReport run_check(const CaseConfig& c) { return check_internal(c).rep; }
 
-CheckReport run_check_and_write(const Case& c, const std::string& dir) {
+CheckReport run_check_and_write(const CaseConfig& c, const std::string& dir) {
   Internal in = check_internal(c);
   const Stage* ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : in.s3.ok ? &in.s3 : nullptr;
   try {

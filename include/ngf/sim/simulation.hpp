@@ -1,0 +1,115 @@
+// The Simulation: one life cycle for every scene and mode,
+//   setup  -> the scene on its grid, the model, the initial state, solver options;
+//   solve  -> steady (KINSOL with grid sequencing), transient (IDA with observers), or
+//             transient-to-steady (IDA until the steady detector fires, then a KINSOL polish);
+//   verify -> finite values, our own steady residual check, no collapse to g = 0;
+//   collect-> fields, the scene's diagnostics, the summary and the result data;
+//   write  -> the result files (resolved case, HDF5, XDMF for 2D, summary.json).
+// Studies (ngf check, series, benchmarks) drive Simulations instead of loops of their own.
+#pragma once
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "ngf/config/config.hpp"
+#include "ngf/io/hdf5_writer.hpp"
+#include "ngf/model/antiplane_model.hpp"
+#include "ngf/scenes/scene.hpp"
+#include "ngf/sim/observers.hpp"
+#include "ngf/solvers/ida_driver.hpp"
+#include "ngf/solvers/kinsol_driver.hpp"
+
+namespace ngf {
+
+enum class EndState { steady, transient, arrested };
+std::string to_string(EndState s);
+
+struct RunResult {
+  nlohmann::json summary;
+  ResultData data;
+  std::vector<double> y;  // final state vector
+  bool converged = false;
+  EndState state = EndState::steady;
+  std::string resolved_case;  // the resolved case text (also data.case_text)
+};
+
+class Simulation {
+ public:
+  explicit Simulation(CaseConfig c);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // Life cycle; each stage runs the ones before it if they have not run.
+  void setup();
+  void solve();
+  void verify();
+  RunResult collect();
+  // setup -> solve -> verify -> collect. Throws InputError / SolverError.
+  RunResult run();
+
+  // Before solve(): the initial state instead of the scene's (a restart, a perturbed state).
+  void set_initial_state(std::vector<double> y0);
+  // Before solve(): an extra observer of transient runs (kept alive by the Simulation).
+  void add_observer(std::shared_ptr<Observer> obs);
+  // Before setup(): print transient progress to stderr.
+  void report_progress(bool on) { progress_ = on; }
+
+  const CaseConfig& config() const { return c_; }
+  const Scene& scene() const { return *scene_; }
+  const AntiPlaneModel& model() const;          // after setup()
+  const SceneGrid& scene_grid() const;          // after setup()
+  const std::vector<double>& state() const { return y_; }       // after solve()
+  // The state IDA ended at, before any KINSOL polish (transient modes).
+  const std::vector<double>& transient_end_state() const { return y_ida_; }
+  EndState end_state() const { return state_; }
+  double t_final() const { return t_final_; }
+  const SolverStats& ida_stats() const { return ida_stats_; }
+  const SolverStats& kinsol_stats() const { return kin_stats_; }
+  // The resolved case: every key with the value used.
+  std::string resolved_case() const;
+
+ private:
+  struct Sequenced;
+  Sequenced steady_sequenced(const GridSize& g, Form form, const SceneGrid& sg, const AntiPlaneModel& model) const;
+  void solve_steady();
+  void solve_transient();
+  void finish_transient(const IdaResult& r, bool arrested, bool steady);
+  double residual_tolerance() const;
+  void fill_summary(nlohmann::json& s, double seconds) const;
+  void fill_data(ResultData& d, double seconds) const;
+
+  CaseConfig c_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<SceneGrid> grid_;
+  std::unique_ptr<AntiPlaneModel> model_;
+  std::unique_ptr<AntiPlaneModel> coarse_model_;  // the last coarser sequencing level (Richardson)
+  std::vector<double> coarse_y_;
+  std::vector<std::shared_ptr<Observer>> observers_;
+  std::vector<double> y0_, y_, y_ida_;
+  bool y0_given_ = false, progress_ = false;
+  bool set_up_ = false, solved_ = false, verified_ = false;
+  KinsolOptions kopt_;
+  double arrest_log_g_ = 0.0;
+  EndState state_ = EndState::steady;
+  std::string path_;
+  SolverStats ida_stats_, kin_stats_;
+  double t_final_ = 0.0, polish_dw_ = NAN, polish_dlng_ = NAN;
+  double res_norm_ = 0.0, res_tol_ = 0.0, seconds_ = 0.0;
+  std::chrono::steady_clock::time_point t_start_;
+};
+
+// Writes a result into `dir`: <name>.resolved.toml, <name>.h5, <name>.xdmf (2D), summary.json.
+// A directory that cannot be written is an input error.
+void write_result(const RunResult& r, const std::string& name, const std::string& dir);
+// Runs a case and writes its result.
+RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress = false);
+
+// After a failure: removes the results of an earlier run of case `name` in `dir` (result file,
+// XDMF, resolved case, summary), so that nothing valid-looking remains, and records the failure
+// in DIR/error.json. `name` may be empty when the case could not be loaded.
+void record_run_failure(const std::string& dir, const std::string& name, const std::string& kind,
+                        const std::string& message);
+
+}  // namespace ngf

@@ -1,0 +1,78 @@
+// The inclined chute (docs/model.md section 5): y in [0, H] normal to a rough base tilted by
+// theta; the base at rest with g = 0 (the default fluidity condition there), the free surface
+// traction-free with zero fluidity flux; body force phi drho G sin(theta) and
+// P = P_top + phi drho G cos(theta) (H - y). With P_top = 0 and g = 0 at the base, g = 0 loses
+// stability at H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s).
+#include <cmath>
+#include <fmt/core.h>
+#include <numbers>
+
+#include "column_scene.hpp"
+#include "factories.hpp"
+
+namespace ngf {
+
+namespace {
+
+class Chute final : public detail::ColumnScene {
+ public:
+  explicit Chute(const CaseConfig& c) : ColumnScene(c, layout(c)) {}
+
+ private:
+  double tan_theta() const { return std::tan(c_.geometry.theta_deg * std::numbers::pi / 180.0); }
+  bool h_stop_applies() const {
+    return c_.pressure.P_top == 0.0 && layout().g_lo.kind == FluidityBC::dirichlet && layout().g_lo.value == 0.0;
+  }
+  double h_stop() const {
+    const Material& m = c_.material;
+    return 0.5 * std::numbers::pi * m.A * m.d / std::sqrt(tan_theta() - m.mu_s);
+  }
+
+  std::string onset_reason() const override {
+    const Material& m = c_.material;
+    if (tan_theta() <= m.mu_s)
+      return fmt::format("tan(theta) = {:.4g} <= mu_s = {:.4g}: the stress ratio stays below yield in a layer of any "
+                         "thickness, g = 0 is the only steady state; tilt the chute beyond atan(mu_s) = {:.4g} deg",
+                         tan_theta(), m.mu_s, std::atan(m.mu_s) * 180.0 / std::numbers::pi);
+    if (h_stop_applies() && c_.geometry.H < h_stop())
+      return fmt::format("H = {:.4g} m is below H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.4g} m: the layer "
+                         "arrests (g = 0 is the only steady state); a thicker layer or a steeper chute flows",
+                         c_.geometry.H, h_stop());
+    return {};
+  }
+
+  std::string describe_extra() const override {
+    if (c_.pressure.P_top > 0.0)
+      return "# H_stop: the formula (pi/2) A d / sqrt(tan(theta) - mu_s) holds for P_top = 0 only "
+             "(with a top load mu = tau/P is below tan(theta) near the surface)\n";
+    if (tan_theta() > c_.material.mu_s)
+      return fmt::format("# H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m (with g = 0 at the base)\n", h_stop());
+    return "# tan(theta) <= mu_s: no flow at any thickness\n";
+  }
+
+  static detail::ColumnLayout layout(const CaseConfig& c) {
+    const Material& m = c.material;
+    const double theta = c.geometry.theta_deg * std::numbers::pi / 180.0;
+    detail::ColumnLayout l;
+    l.geometry = Geometry::planar;
+    l.lo = 0.0;
+    l.hi = c.geometry.H;
+    l.coordinate = "y";
+    l.w_name = "v_x";
+    l.w_unit = "m/s";
+    l.G_n = c.G * std::cos(theta);
+    l.body_force = m.phi * m.drho * c.G * std::sin(theta);
+    l.w_lo = {VelocityBC::velocity, 0.0};
+    l.w_hi = {VelocityBC::free, 0.0};
+    l.drive_side = 0;
+    l.g_lo = detail::fluidity_bc(c.fluidity.bc_lo, c.fluidity.g_lo);
+    l.g_hi = detail::fluidity_bc(c.fluidity.bc_hi, c.fluidity.g_hi);
+    return l;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Scene> make_chute(const CaseConfig& c) { return std::make_unique<Chute>(c); }
+
+}  // namespace ngf

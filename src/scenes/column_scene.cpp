@@ -1,0 +1,235 @@
+// The shared part of the 1D scenes (see column_scene.hpp).
+#include "column_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/core.h>
+#include <numbers>
+
+#include "ngf/discretization/interpolation.hpp"
+#include "ngf/errors.hpp"
+
+namespace ngf::detail {
+
+namespace {
+
+// First guess of the fluidity for a steady solve: the local solution where it flows, and in
+// still zones (mu <= mu_s) the non-local creep that decays from the nearest flowing cell as
+// exp(-int dx / xi(mu)), started at a tenth of the nominal fluidity. Without any flowing cell
+// (a sub-yield drive) the guess is uniform, a thousandth of the nominal fluidity.
+std::vector<double> creep_estimate(const Material& mat, const Axis& axis, const LocalSolution& loc, double g_nominal) {
+  const int n = axis.n();
+  const auto& x = axis.centres();
+  std::vector<double> decay(n, INFINITY);  // int dx / xi from the nearest flowing cell
+  for (int dir : {+1, -1}) {
+    double acc = INFINITY;
+    for (int k = 0; k < n; ++k) {
+      const int i = dir > 0 ? k : n - 1 - k;
+      if (loc.mu[i] > mat.mu_s) {
+        acc = 0.0;
+      } else if (std::isfinite(acc)) {
+        const int j = i - dir;  // previous cell along the sweep
+        acc += std::abs(x[i] - x[j]) / rheology::xi(mat, std::min(loc.mu[i], mat.mu_s * (1.0 - 1e-9)));
+      }
+      decay[i] = std::min(decay[i], acc);
+    }
+  }
+  std::vector<double> g(n);
+  const double floor = 1e-30 * g_nominal;
+  for (int i = 0; i < n; ++i) {
+    const double creep = std::isfinite(decay[i]) ? 0.1 * g_nominal * std::exp(-decay[i]) : 1e-3 * g_nominal;
+    g[i] = std::max({loc.g[i], creep, floor});
+  }
+  return g;
+}
+
+}  // namespace
+
+ColumnScene::ColumnScene(CaseConfig c, ColumnLayout layout) : Scene(std::move(c)), layout_(std::move(layout)) {}
+
+// Sequencing: a 4 times coarser grid while the grid has more than 100 cells.
+std::optional<GridSize> ColumnScene::coarser(const GridSize& g) const {
+  if (!c_.solver.sequencing || g.nx <= 100) return std::nullopt;
+  return GridSize{g.nx / 4, 0};
+}
+
+double ColumnScene::P_drive_wall() const {
+  const Material& m = c_.material;
+  const double depth = layout_.drive_side == 1 ? 0.0 : layout_.hi - layout_.lo;
+  return c_.pressure.P_top + m.phi * m.drho * layout_.G_n * depth;
+}
+
+SceneGrid ColumnScene::discretize(const GridSize& g, Form form) const {
+  SceneGrid out;
+  out.size = g;
+  ModelSpec& s = out.spec;
+  const Material& m = c_.material;
+  s.geometry = layout_.geometry;
+  s.x_axis = {layout_.lo, layout_.hi, g.nx, c_.grid.cluster, c_.grid.beta};
+  s.material = m;
+  s.form = form;
+  s.mu_eps = c_.solver.mu_eps;
+  s.w_bc.x_lo = {layout_.w_lo};
+  s.w_bc.x_hi = {layout_.w_hi};
+  s.g_bc.x_lo = {layout_.g_lo};
+  s.g_bc.x_hi = {layout_.g_hi};
+  // pressure and body force at the cell centres; depth is measured from the high end
+  const Axis axis(s.x_axis);
+  const int n = axis.n();
+  s.P.resize(n);
+  for (int i = 0; i < n; ++i) s.P[i] = c_.pressure.P_top + m.phi * m.drho * layout_.G_n * (layout_.hi - axis.centres()[i]);
+  if (layout_.body_force != 0.0) s.body_force.assign(n, layout_.body_force);
+  s.P_min = c_.pressure.P_min;
+
+  // scales from the local solution
+  const LocalSolution loc = local_solution(s);
+  double gmax = 0.0, wmax = 0.0, Pmax = 0.0;
+  for (int i = 0; i < n; ++i) {
+    gmax = std::max(gmax, loc.g[i]);
+    wmax = std::max(wmax, std::abs(loc.w[i]));
+    Pmax = std::max(Pmax, s.P[i]);
+  }
+  if (!(gmax > 0.0)) gmax = rheology::g_loc(m, 1.5 * m.mu_s, std::max(Pmax, s.P_min));  // sub-yield drive
+  out.g_nominal = gmax;
+  const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
+  double w_drive = moving(s.w_bc.x_lo[0]) ? std::abs(s.w_bc.x_lo[0].value)
+                   : moving(s.w_bc.x_hi[0]) ? std::abs(s.w_bc.x_hi[0].value)
+                                            : 0.0;
+  if (w_drive == 0.0)
+    w_drive = wmax > 0.0 ? wmax
+                         : gmax * m.mu_s * (layout_.hi - layout_.lo) *
+                               (layout_.geometry == Geometry::axisymmetric ? 1.0 / layout_.lo : 1.0);
+  s.w_scale = w_drive;
+
+  // velocities consistent with the fluidity, so that mu = tau/P from the start
+  const AntiPlaneModel model(s);
+  auto state = [&](const std::vector<double>& gv) {
+    std::vector<double> y(2L * n);
+    for (int i = 0; i < n; ++i) y[AntiPlaneModel::iu(i)] = std::log(gv[i]);
+    model.solve_momentum(y.data());
+    return y;
+  };
+  out.y_estimate = state(creep_estimate(m, axis, loc, out.g_nominal));
+  set_initial(out, [&](double g0) { return state(std::vector<double>(n, g0)); });
+  return out;
+}
+
+ColumnScene::WallScalars ColumnScene::wall_scalars(const AntiPlaneModel& m, const double* y) const {
+  WallScalars d;
+  const Axis& ax = m.x_axis();
+  const bool axi = layout_.geometry == Geometry::axisymmetric;
+  const int side = layout_.drive_side;
+  d.tau = m.boundary_shear_stress(y, side == 0 ? Boundary::x_lo : Boundary::x_hi, 0);
+  // the floored pressure: a driving wall may carry P = 0 (a top wall without confinement)
+  d.ratio = std::abs(d.tau) / std::max(P_drive_wall(), m.spec().P_min);
+  if (axi) {
+    const double R = side == 0 ? ax.lo() : ax.hi();
+    d.torque = 2.0 * std::numbers::pi * R * R * std::abs(d.tau);
+  }
+  for (int i = 0; i < ax.n(); ++i) {
+    d.flow_rate += y[AntiPlaneModel::iw(i)] * (axi ? ax.centres()[i] : 1.0) * ax.width(i);
+    d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel::iu(i)]));
+  }
+  return d;
+}
+
+// The driving wall speed, else the largest speed in the layer.
+double ColumnScene::w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const {
+  const VelocityBC& lo = m.spec().w_bc.x_lo[0];
+  const VelocityBC& hi = m.spec().w_bc.x_hi[0];
+  if (lo.kind == VelocityBC::velocity && lo.value != 0.0) return lo.value;
+  if (hi.kind == VelocityBC::velocity && hi.value != 0.0) return hi.value;
+  double w = 0.0;
+  for (int i = 0; i < m.cells(); ++i)
+    if (std::abs(y[AntiPlaneModel::iw(i)]) > std::abs(w)) w = y[AntiPlaneModel::iw(i)];
+  return w;
+}
+
+std::vector<NamedScalar> ColumnScene::series_scalars(const AntiPlaneModel& m, const double* y) const {
+  const WallScalars d = wall_scalars(m, y);
+  std::vector<NamedScalar> v = {{"wall_stress_ratio", "1", d.ratio},
+                                {"wall_shear_stress", "Pa", d.tau},
+                                {"max_g", "1/s", d.max_g},
+                                {"flow_rate", "m^2/s", d.flow_rate}};
+  if (layout_.geometry == Geometry::axisymmetric) v.push_back({"torque_per_height", "N m/m", d.torque});
+  return v;
+}
+
+std::vector<double> ColumnScene::probes() const {
+  if (!c_.output.probes.empty()) return c_.output.probes;
+  const double w = layout_.hi - layout_.lo;
+  return {layout_.lo + 0.25 * w, layout_.lo + 0.5 * w, layout_.lo + 0.75 * w};
+}
+
+void ColumnScene::report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext&,
+                         nlohmann::json& s, ResultData& data) const {
+  const WallScalars d = wall_scalars(m, y.data());
+  const double ww = w_wall(m, y);
+  const int n = m.cells();
+  const Axis& ax = m.x_axis();
+  s["w_wall"] = ww;
+  s["wall_stress_ratio"] = d.ratio;
+  s["wall_shear_stress_Pa"] = d.tau;
+  if (layout_.geometry == Geometry::axisymmetric) s["torque_per_height_N"] = d.torque;
+  s["flow_rate_m2_per_s"] = d.flow_rate;
+  s["max_g_per_s"] = d.max_g;
+  s["grid"] = {{"n", n}, {"min_width_m", ax.min_width()}, {"max_width_m", ax.max_width()}};
+
+  std::vector<double> w_norm(n), ln_g(n), mu(n);  // g is interpolated in log space: it spans decades
+  const Fields f = m.fields(y.data());
+  for (int i = 0; i < n; ++i) {
+    w_norm[i] = f.w[i] / ww;
+    ln_g[i] = std::log(f.g[i]);
+  }
+  nlohmann::json probes = nlohmann::json::array();
+  const auto& xc = ax.centres();
+  for (double x : this->probes())
+    probes.push_back({{layout_.coordinate + "_m", x},
+                      {"w_norm", interpolate(xc, w_norm, x)},
+                      {"g_per_s", std::exp(interpolate(xc, ln_g, x))},
+                      {"mu", interpolate(xc, f.mu, x)}});
+  s["probes"] = probes;
+
+  data.string_attrs["geometry"] = to_string(layout_.geometry);
+  data.string_attrs["coordinate"] = layout_.coordinate;
+  data.centres = xc;
+  data.faces = ax.faces();
+  if (c_.output.local_solution) {
+    const LocalSolution loc = local_solution(m.spec());
+    std::vector<double> lw(n);
+    for (int i = 0; i < n; ++i) lw[i] = loc.w[i] / ww;
+    data.local = {{"w", layout_.w_unit, loc.w}, {"w_norm", "1", lw}, {"g", "1/s", loc.g}, {"mu", "1", loc.mu}};
+  }
+}
+
+// Why a 1D scene has no flowing steady state, from what is known before any solve: the stress
+// ratio that momentum balance fixes for a stress or gravity drive, and (chute) H_stop.
+std::string ColumnScene::no_flow_advice(const std::string& fallback) const {
+  if (std::string r = onset_reason(); !r.empty()) return r;
+  const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
+  if (moving(layout_.w_lo) || moving(layout_.w_hi)) return fallback;
+  const SceneGrid sg = discretize(grid(), c_.form);
+  const LocalSolution loc = local_solution(sg.spec);
+  const double mu_max = *std::max_element(loc.mu.begin(), loc.mu.end());
+  if (mu_max <= c_.material.mu_s)
+    return fmt::format("the stress ratio that the drive fixes is at most {:.4g} <= mu_s = {:.4g} everywhere: below "
+                       "yield, g = 0 is the only steady state; drive harder",
+                       mu_max, c_.material.mu_s);
+  return fallback;
+}
+
+std::string ColumnScene::describe() const {
+  const SceneGrid sg = discretize();
+  const Axis axis(sg.spec.x_axis);
+  const auto& P = sg.spec.P;
+  const auto [Pmin, Pmax] = std::minmax_element(P.begin(), P.end());
+  std::string t;
+  t += fmt::format("# grid: {} cells on [{:.6g}, {:.6g}] m ({}), cell widths {:.4g} to {:.4g} m\n", axis.n(), axis.lo(),
+                   axis.hi(), layout_.coordinate, axis.min_width(), axis.max_width());
+  t += fmt::format("# pressure at cell centres: {:.6g} to {:.6g} Pa; floor in I: {:.6g} Pa\n", *Pmin, *Pmax, sg.spec.P_min);
+  t += fmt::format("# unknowns: {} (w and ln g per cell), banded Jacobian (bandwidth 3)\n", 2 * axis.n());
+  t += fmt::format("# nominal scales: w {:.6g} {}, g {:.6g} 1/s\n", sg.spec.w_scale, layout_.w_unit, sg.g_nominal);
+  return t + describe_extra();
+}
+
+}  // namespace ngf::detail
