@@ -1,15 +1,23 @@
 // RAII wrappers of SUNDIALS objects and Jacobian sinks (see sundials_common.hpp).
 #include "sundials_common.hpp"
 
+#include <ida/ida.h>
+#include <kinsol/kinsol.h>
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_band.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
-#include <algorithm>
+#include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
+#include <typeinfo>
+#if __has_include(<cxxabi.h>)
+#include <cxxabi.h>
+#endif
 
 #include "ngf/errors.hpp"
 
@@ -153,6 +161,111 @@ int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y,
 
 void check_flag(int flag, const char* call) {
   if (flag < 0) throw SolverError(std::string(call) + " failed", flag);
+}
+
+namespace {
+// Copies and frees the name SUNDIALS allocated; "NONE" (its answer for a flag it has no name
+// for) becomes "".
+std::string take_name(char* name) {
+  if (!name) return "";
+  std::string s(name);
+  std::free(name);
+  return s == "NONE" ? "" : s;
+}
+}  // namespace
+
+std::string ida_flag_name(int flag) {
+  std::string s = take_name(IDAGetReturnFlagName(flag));
+  if (!s.empty()) return s;
+  switch (flag) {
+    case IDA_NLS_INIT_FAIL: return "IDA_NLS_INIT_FAIL";
+    case IDA_BAD_K: return "IDA_BAD_K";
+    case IDA_BAD_DKY: return "IDA_BAD_DKY";
+    case IDA_VECTOROP_ERR: return "IDA_VECTOROP_ERR";
+    case IDA_CONTEXT_ERR: return "IDA_CONTEXT_ERR";
+    default: return "unknown IDA flag";
+  }
+}
+
+std::string kin_flag_name(int flag) {
+  std::string s = take_name(KINGetReturnFlagName(flag));
+  if (!s.empty()) return s;
+  switch (flag) {
+    case KIN_SYSFUNC_FAIL: return "KIN_SYSFUNC_FAIL";
+    case KIN_FIRST_SYSFUNC_ERR: return "KIN_FIRST_SYSFUNC_ERR";
+    case KIN_REPTD_SYSFUNC_ERR: return "KIN_REPTD_SYSFUNC_ERR";
+    case KIN_VECTOROP_ERR: return "KIN_VECTOROP_ERR";
+    case KIN_CONTEXT_ERR: return "KIN_CONTEXT_ERR";
+    default: return "unknown KINSOL flag";
+  }
+}
+
+namespace {
+// "std::runtime_error" rather than the mangled "St13runtime_error".
+std::string type_name(const std::type_info& t) {
+#if __has_include(<cxxabi.h>)
+  int status = 0;
+  char* d = abi::__cxa_demangle(t.name(), nullptr, nullptr, &status);
+  if (status == 0 && d) {
+    std::string s(d);
+    std::free(d);
+    return s;
+  }
+  std::free(d);
+#endif
+  return t.name();
+}
+}  // namespace
+
+void CallbackError::capture(const char* cb) noexcept {
+  if (set) return;
+  set = true;
+  callback = cb;
+  try {
+    exception = std::current_exception();
+    try {
+      std::rethrow_exception(exception);
+    } catch (const std::exception& e) {
+      type = type_name(typeid(e));
+      what = e.what();
+    } catch (...) {
+      type = "an exception not derived from std::exception";
+    }
+  } catch (...) {
+    // Out of memory while copying the message: the flag and the callback name remain.
+  }
+}
+
+void CallbackError::note(const char* cb, const std::string& message) noexcept {
+  if (set) return;
+  set = true;
+  callback = cb;
+  try {
+    what = message;
+  } catch (...) {
+  }
+}
+
+std::string CallbackError::describe() const {
+  if (type.empty()) return fmt::format("{} failed: {}", callback, what);
+  if (what.empty()) return fmt::format("{} threw {}", callback, type);
+  return fmt::format("{} threw {}: {}", callback, type, what);
+}
+
+void CallbackError::rethrow(const std::string& context, int flag, double t) const {
+  // Bad input found while evaluating keeps its type, hence its exit code, and its message first
+  // (it names the key and the fix).
+  if (exception) {
+    try {
+      std::rethrow_exception(exception);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{} (thrown by the {}; {})", e.what(), callback, context));
+    } catch (...) {
+    }
+  }
+  throw SolverError(fmt::format("{}: {}", context, describe()), flag, t,
+                    "the failure is the model's, not the solver's: see the message; report the case if it "
+                    "does not point at an input");
 }
 
 }  // namespace ngf::detail

@@ -7,6 +7,7 @@
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,5 +62,44 @@ int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y,
 
 // Throws SolverError if a SUNDIALS set-up call failed.
 void check_flag(int flag, const char* call);
+
+// Names of IDA and KINSOL return flags ("IDA_RES_FAIL"; "flag -13" style numbers are the
+// caller's). Fills the gaps of SUNDIALS 6.4's own tables (KINGetReturnFlagName has no name for
+// KIN_SYSFUNC_FAIL and says "NONE").
+std::string ida_flag_name(int flag);
+std::string kin_flag_name(int flag);
+
+// What went wrong inside a C callback, kept for the driver (as Cantera's FuncEval keeps its
+// messages): SUNDIALS sees only the fatal return -1 and reports a flag, and an exception may not
+// cross its C frames, so the driver rethrows this, with the flag, once the SUNDIALS call returns.
+struct CallbackError {
+  bool set = false;
+  const char* callback = "";      // "residual callback", "Jacobian callback", ...
+  std::string type;               // of the exception ("" for a failure reported by note())
+  std::string what;
+  std::exception_ptr exception;   // kept so that an InputError is rethrown as InputError
+  explicit operator bool() const { return set; }
+  // Inside a catch block: records the exception being handled. Keeps the first failure only
+  // (SUNDIALS stops at it; anything later follows from it). Never throws.
+  void capture(const char* cb) noexcept;
+  // A failure that is not an exception (e.g. a non-finite error weight). Never throws.
+  void note(const char* cb, const std::string& message) noexcept;
+  // "<callback> threw <type>: <what>".
+  std::string describe() const;
+  // Throws the recorded failure: SolverError("<context>: <describe()>", flag, t), or for an
+  // InputError an InputError with its own message first (bad input keeps its exit code).
+  [[noreturn]] void rethrow(const std::string& context, int flag, double t) const;
+};
+
+// Runs the body of a C callback: an exception is recorded in `err` and becomes the fatal -1.
+template <class Body>
+int guarded(CallbackError& err, const char* cb, Body&& body) noexcept {
+  try {
+    return body();
+  } catch (...) {
+    err.capture(cb);
+    return -1;
+  }
+}
 
 }  // namespace ngf::detail
