@@ -1,5 +1,5 @@
-// IDA driver: the set-up calls in one fixed order, every return value checked; the residual
-// and Jacobian callbacks never let an exception escape.
+// IDA driver: the set-up calls in one fixed order, every return value checked; the callbacks
+// never let an exception escape, and what they caught reaches the user with IDA's flag.
 #include "ngf/solvers/ida_driver.hpp"
 
 #include <ida/ida.h>
@@ -25,28 +25,28 @@ struct IdaUser {
   const double* coef = nullptr;
   const double* scale = nullptr;  // the system's unknown scales
   double tol = 0.0;               // rtol + atol
+  detail::CallbackError error;    // what a callback caught, rethrown after the IDA call
 };
 
-int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
-  try {
-    const DaeSystem* sys = static_cast<const IdaUser*>(user)->sys;
-    return sys->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r));
-  } catch (...) {
-    return -1;
-  }
+// A positive (recoverable) return of the system passes through: IDA retries with a smaller step.
+int ida_residual(double t, N_Vector y, N_Vector yp, N_Vector r, void* user) noexcept {
+  auto* U = static_cast<IdaUser*>(user);
+  return detail::guarded(U->error, "residual callback", [&] {
+    return U->sys->residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r));
+  });
 }
 
 int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatrix J, void* user,
-                 N_Vector, N_Vector, N_Vector) {
-  try {
-    const auto* U = static_cast<const IdaUser*>(user);
-    if (U->in_calc_ic)
+                 N_Vector, N_Vector, N_Vector) noexcept {
+  auto* U = static_cast<IdaUser*>(user);
+  if (U->in_calc_ic)
+    return detail::guarded(U->error, "initial-condition Jacobian callback", [&] {
       return detail::fill_ic_jacobian(*U->sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J, U->la, U->id,
                                       U->coef);
+    });
+  return detail::guarded(U->error, "Jacobian callback", [&] {
     return detail::fill_jacobian(*U->sys, t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), J, U->la);
-  } catch (...) {
-    return -1;
-  }
+  });
 }
 
 // Error weights: 1/((rtol + atol) scale_k) for the fluidity unknowns ln g (an absolute tolerance
@@ -55,23 +55,32 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
 // faster. A start far more fluid than the steady state (a chute from g = 1e6 1/s) moves 1e6
 // times faster than the nominal speed, and a tolerance of rtol w_scale on it would ask for
 // relative accuracy 1e-12, below what the BDF steps can deliver (the error test fails at t = 0).
-int ida_weights(N_Vector y, N_Vector ewt, void* user) {
-  const auto* U = static_cast<const IdaUser*>(user);
-  const double* yy = N_VGetArrayPointer(y);
-  double* w = N_VGetArrayPointer(ewt);
-  const long n = N_VGetLength(y);
-  for (long k = 0; k < n; ++k) {
-    const double s = U->id[k] != 0.0 ? U->scale[k] : std::max(U->scale[k], std::abs(yy[k]));
-    if (!std::isfinite(s)) return -1;
-    w[k] = 1.0 / (U->tol * s);
-  }
-  return 0;
+int ida_weights(N_Vector y, N_Vector ewt, void* user) noexcept {
+  auto* U = static_cast<IdaUser*>(user);
+  return detail::guarded(U->error, "error-weight callback", [&] {
+    const double* yy = N_VGetArrayPointer(y);
+    double* w = N_VGetArrayPointer(ewt);
+    const long n = N_VGetLength(y);
+    for (long k = 0; k < n; ++k) {
+      const double s = U->id[k] != 0.0 ? U->scale[k] : std::max(U->scale[k], std::abs(yy[k]));
+      if (!std::isfinite(s)) {
+        // IDA would report only "the user-provided EwtSet function failed": say which unknown.
+        U->error.note("error-weight callback",
+                      fmt::format("unknown {} has y = {:.6g} and scale {:.6g}: no finite weight", k, yy[k], U->scale[k]));
+        return -1;
+      }
+      w[k] = 1.0 / (U->tol * s);
+    }
+    return 0;
+  });
 }
 
 // Keeps IDA's last error message for the SolverError text instead of printing it.
-void keep_ida_message(int, const char*, const char* function, char* msg, void* user) {
+void keep_ida_message(int, const char*, const char* function, char* msg, void* user) noexcept {
   try {
-    *static_cast<std::string*>(user) = fmt::format("{}: {}", function, msg);
+    std::string& m = *static_cast<std::string*>(user);
+    m = fmt::format("{}: {}", function, msg);
+    while (!m.empty() && m.back() == ' ') m.pop_back();  // IDA ends some messages with a space
   } catch (...) {
   }
 }
@@ -87,6 +96,9 @@ struct IdaMem {
 std::string ida_advice(int flag) {
   switch (flag) {
     case IDA_TOO_MUCH_WORK: return "raise solver.max_steps or shorten solver.t_end";
+    case IDA_FIRST_RES_FAIL:
+      return "the residual is not finite at the initial state (IDACalcIC cannot retry its first evaluation); "
+             "check the initial state";
     case IDA_ERR_FAIL:
     case IDA_CONV_FAIL:
       return "the solution may be singular here (e.g. g collapsing to 0); try a finer grid, "
@@ -94,6 +106,24 @@ std::string ida_advice(int flag) {
     case IDA_TOO_MUCH_ACC: return "solver.rtol is too small for double precision";
     default: return "check the case parameters";
   }
+}
+
+// Throws for a failed IDA call: what a callback caught if it caught anything (then the IDA
+// message adds nothing but h), else IDA's own message; the text names the call, the flag and
+// the time reached.
+[[noreturn]] void ida_failed(const char* call, int flag, double t, const IdaUser& user, const std::string& ida_message,
+                             const std::string& advice) {
+  const std::string context =
+      fmt::format("{} failed ({}, flag {}) at t = {:.6g} s", call, detail::ida_flag_name(flag), flag, t);
+  if (user.error) user.error.rethrow(context, flag, t);
+  throw SolverError(fmt::format("{}: {}", context, ida_message.empty() ? "no message from IDA" : ida_message), flag,
+                    t, advice);
+}
+
+long counter(int (*get)(void*, long*), void* mem, const char* name) {
+  long v = 0;
+  detail::check_flag(get(mem, &v), name);
+  return v;
 }
 
 }  // namespace
@@ -119,7 +149,7 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   std::string ida_message;
   detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
   detail::LinearAlgebra la(sys, y.v, ctx.ctx);
-  IdaUser user{&sys, &la, false, id.data(), coef.data(), scale.data(), opt.rtol + opt.atol};
+  IdaUser user{&sys, &la, false, id.data(), coef.data(), scale.data(), opt.rtol + opt.atol, {}};
   detail::check_flag(IDASetUserData(mem, &user), "IDASetUserData");
   // Error weights from ida_weights (IDA's own rtol |y| would make the tolerance on ln g depend on
   // the units of g).
@@ -144,9 +174,13 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   user.in_calc_ic = true;
   int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, std::min(t_ic, opt.t_end));
   user.in_calc_ic = false;
-  if (flag < 0)
-    throw SolverError(fmt::format("IDACalcIC could not find consistent initial values (flag {}; {})", flag, ida_message), flag,
-                      0.0, "the initial state may be far from admissible; check initial.g");
+  // A recorded callback failure is rethrown even if IDA had returned success (it cannot: -1 is
+  // fatal everywhere in IDA), so that no exception is ever swallowed.
+  if (flag < 0 || user.error)
+    ida_failed("IDACalcIC", flag, 0.0, user, ida_message,
+               flag == IDA_FIRST_RES_FAIL ? ida_advice(flag)
+                                          : "no consistent initial values: the initial state may be far from "
+                                            "admissible; check initial.g");
   detail::check_flag(IDAGetConsistentIC(mem, y.v, yp.v), "IDAGetConsistentIC");
 
   IdaResult res;
@@ -161,8 +195,7 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   long steps = 0;
   while (t < opt.t_end) {
     flag = IDASolve(mem, opt.t_end, &t, y.v, yp.v, IDA_ONE_STEP);
-    if (flag < 0)
-      throw SolverError(fmt::format("IDA failed at t = {:.6g} s (flag {}; {})", t, flag, ida_message), flag, t, ida_advice(flag));
+    if (flag < 0 || user.error) ida_failed("IDASolve", flag, t, user, ida_message, ida_advice(flag));
     ++steps;
     while (next_out < opt.output_times.size() && opt.output_times[next_out] <= t) {
       const double to = opt.output_times[next_out];
@@ -183,21 +216,13 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
   res.t = t;
   res.y.assign(y.data(), y.data() + n);
   res.yp.assign(yp.data(), yp.data() + n);
-  long v = 0;
-  IDAGetNumSteps(mem, &v);
-  res.stats.steps = v;
-  IDAGetNumResEvals(mem, &v);
-  res.stats.residual_evals = v;
-  IDAGetNumJacEvals(mem, &v);
-  res.stats.jacobian_evals = v;
-  IDAGetNumNonlinSolvIters(mem, &v);
-  res.stats.newton_iters = v;
-  IDAGetNumErrTestFails(mem, &v);
-  res.stats.error_test_fails = v;
-  IDAGetNumNonlinSolvConvFails(mem, &v);
-  res.stats.convergence_fails = v;
-  IDAGetNumLinSolvSetups(mem, &v);
-  res.stats.linear_setups = v;
+  res.stats.steps = counter(IDAGetNumSteps, mem, "IDAGetNumSteps");
+  res.stats.residual_evals = counter(IDAGetNumResEvals, mem, "IDAGetNumResEvals");
+  res.stats.jacobian_evals = counter(IDAGetNumJacEvals, mem, "IDAGetNumJacEvals");
+  res.stats.newton_iters = counter(IDAGetNumNonlinSolvIters, mem, "IDAGetNumNonlinSolvIters");
+  res.stats.error_test_fails = counter(IDAGetNumErrTestFails, mem, "IDAGetNumErrTestFails");
+  res.stats.convergence_fails = counter(IDAGetNumNonlinSolvConvFails, mem, "IDAGetNumNonlinSolvConvFails");
+  res.stats.linear_setups = counter(IDAGetNumLinSolvSetups, mem, "IDAGetNumLinSolvSetups");
   res.stats.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return res;

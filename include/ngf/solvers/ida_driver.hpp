@@ -51,7 +51,10 @@ struct IdaResult {
 };
 
 // Integrates from t = 0 and y0 (differential part given; algebraic part and y' computed by
-// IDACalcIC). Throws SolverError on failure.
+// IDACalcIC). Throws SolverError on failure, its text naming the IDA call, flag and time reached
+// and, when the system's residual or Jacobian threw, the exception's type and message (an
+// InputError is rethrown as InputError). A positive (recoverable) residual return makes IDA
+// retry with a smaller step, except at IDACalcIC's first evaluation (flag IDA_FIRST_RES_FAIL).
 IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptions& opt,
                     const OutputFn& on_output = {}, const MonitorFn& monitor = {});
 
