@@ -1,4 +1,5 @@
-// KINSOL driver and pseudo-transient continuation (see kinsol_driver.hpp).
+// KINSOL driver and pseudo-transient continuation (see kinsol_driver.hpp). The callbacks never
+// let an exception escape; what they caught reaches the user with KINSOL's flag.
 #include "ngf/solvers/kinsol_driver.hpp"
 
 #include <kinsol/kinsol.h>
@@ -22,11 +23,14 @@ struct KinUser {
   const std::vector<double>* y_ref;
   std::vector<double> yp;
   const detail::LinearAlgebra* la = nullptr;
+  detail::CallbackError error;     // what a callback caught, rethrown after KINSol
 };
 
-int kin_residual(N_Vector u, N_Vector f, void* user) {
-  try {
-    auto* U = static_cast<KinUser*>(user);
+// A positive (recoverable) return passes through: KINSOL shortens a full Newton step on it (its
+// line search treats it as fatal; see KINSetMaxNewtonStep below).
+int kin_residual(N_Vector u, N_Vector f, void* user) noexcept {
+  auto* U = static_cast<KinUser*>(user);
+  return detail::guarded(U->error, "residual callback", [&] {
     const double* y = N_VGetArrayPointer(u);
     const double* yp = nullptr;
     if (U->dt > 0) {
@@ -34,23 +38,19 @@ int kin_residual(N_Vector u, N_Vector f, void* user) {
       yp = U->yp.data();
     }
     return U->sys->residual(0.0, y, yp, N_VGetArrayPointer(f));
-  } catch (...) {
-    return -1;
-  }
+  });
 }
 
-int kin_jacobian(N_Vector u, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector) {
-  try {
-    auto* U = static_cast<KinUser*>(user);
+int kin_jacobian(N_Vector u, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector) noexcept {
+  auto* U = static_cast<KinUser*>(user);
+  return detail::guarded(U->error, "Jacobian callback", [&] {
     const double cj = U->dt > 0 ? 1.0 / U->dt : 0.0;
     return detail::fill_jacobian(*U->sys, 0.0, cj, N_VGetArrayPointer(u), nullptr, J, U->la);
-  } catch (...) {
-    return -1;
-  }
+  });
 }
 
 // SUNDIALS messages are not printed: failures reach the user as SolverError with advice.
-void quiet_kin(int, const char*, const char*, char*, void*) {}
+void quiet_kin(int, const char*, const char*, char*, void*) noexcept {}
 
 struct KinMem {
   void* mem = nullptr;
@@ -59,6 +59,12 @@ struct KinMem {
   }
   ~KinMem() { KINFree(&mem); }
 };
+
+long counter(int (*get)(void*, long*), void* mem, const char* name) {
+  long v = 0;
+  detail::check_flag(get(mem, &v), name);
+  return v;
+}
 
 double scaled_max(const DaeSystem& sys, const std::vector<double>& F) {
   std::vector<double> s(sys.size());
@@ -70,6 +76,19 @@ double scaled_max(const DaeSystem& sys, const std::vector<double>& F) {
     m = std::max(m, v);
   }
   return m;
+}
+
+// steady_residual_norm where the solvers call the residual themselves: a residual that throws
+// fails as it does inside KINSOL's callbacks (a SolverError naming it and `context`).
+double checked_norm(const DaeSystem& sys, const std::vector<double>& y, const std::string& context, int flag) {
+  detail::CallbackError error;
+  double r = 0.0;
+  if (detail::guarded(error, "residual", [&] {
+        r = steady_residual_norm(sys, y);
+        return 0;
+      }) != 0)
+    error.rethrow(context, flag, 0.0);
+  return r;
 }
 
 }  // namespace
@@ -92,7 +111,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     uscale.data()[k] = 1.0 / uscale.data()[k];
     fscale.data()[k] = 1.0 / fscale.data()[k];
   }
-  KinUser user{&sys, opt.dt, opt.y_ref, std::vector<double>(opt.dt > 0 ? n : 0)};
+  KinUser user{&sys, opt.dt, opt.y_ref, std::vector<double>(opt.dt > 0 ? n : 0), nullptr, {}};
   KinMem kin(ctx.ctx);
   void* mem = kin.mem;
   detail::check_flag(KINInit(mem, kin_residual, u.v), "KINInit");
@@ -113,23 +132,26 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   detail::check_flag(KINSetMaxNewtonStep(mem, 10.0 * std::sqrt(static_cast<double>(n))), "KINSetMaxNewtonStep");
   KinsolResult res;
   res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
+  // Non-convergence is the caller's to judge (res.converged), a callback that threw is not: it
+  // is rethrown with the flag, whatever KINSol returned, so that no exception is swallowed.
+  const std::string step = opt.dt > 0 ? fmt::format(" in a pseudo-transient step (dt = {:.6g} s)", opt.dt) : "";
+  const std::string flag = fmt::format("{}, flag {}", detail::kin_flag_name(res.flag), res.flag);
+  if (user.error) user.error.rethrow(fmt::format("KINSol failed ({}){}", flag, step), res.flag, 0.0);
   res.y.assign(u.data(), u.data() + n);
-  res.residual_norm = steady_residual_norm(sys, res.y);
+  res.residual_norm =
+      checked_norm(sys, res.y, fmt::format("steady residual check after KINSol ({}){}", flag, step), res.flag);
   if (opt.dt > 0) {  // convergence of the pseudo-transient step itself
     detail::Vector F(n, ctx.ctx);
     const bool ok = kin_residual(u.v, F.v, &user) == 0;
+    if (user.error) user.error.rethrow(fmt::format("residual check after KINSol{}", step), res.flag, 0.0);
     res.converged = ok && scaled_max(sys, std::vector<double>(F.data(), F.data() + n)) <= opt.ftol;
   } else {
     res.converged = res.residual_norm <= opt.ftol;
   }
-  long v = 0;
-  KINGetNumNonlinSolvIters(mem, &v);
-  res.stats.newton_iters = v;
-  KINGetNumFuncEvals(mem, &v);
-  res.stats.residual_evals = v;
-  KINGetNumJacEvals(mem, &v);
-  res.stats.jacobian_evals = v;
-  res.stats.linear_setups = v;
+  res.stats.newton_iters = counter(KINGetNumNonlinSolvIters, mem, "KINGetNumNonlinSolvIters");
+  res.stats.residual_evals = counter(KINGetNumFuncEvals, mem, "KINGetNumFuncEvals");
+  res.stats.jacobian_evals = counter(KINGetNumJacEvals, mem, "KINGetNumJacEvals");
+  res.stats.linear_setups = res.stats.jacobian_evals;  // exact Newton: one setup per Jacobian
   res.stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return res;
 }
@@ -138,6 +160,7 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
                           double time_scale, std::string* path) {
   // The direct attempt gets a bounded number of iterations: from a usable guess exact Newton
   // converges in far fewer, and a failing attempt should not cost more than the continuation.
+  // kinsol_solve throws only when a callback threw: that propagates, it is no convergence failure.
   KinsolResult direct;
   if (opt.method != KinsolOptions::Method::ptc) {
     KinsolOptions first = opt;
@@ -159,7 +182,8 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   // a pseudo-time the system provides for this purpose).
   SolverStats total = direct.stats;
   std::vector<double> y = y0;
-  double r_old = steady_residual_norm(sys, y);
+  double r_old =
+      checked_norm(sys, y, "steady residual at the start of pseudo-transient continuation (before KINSOL)", 0);
   // The first step is sized by the residual (switched evolution relaxation): the fluidity rows
   // are relative rates, so ln g moves by about 0.1 per step at first. A fixed first step of
   // 0.1 t0 from a start with rates ~1e10 (uniform g = 1e-12) asks Newton for a change of ln g

@@ -38,12 +38,15 @@ struct KinsolResult {
 // Scaled residual max-norm max_k |F_k(y, y' = 0)| / scale_k; infinity if F is not finite.
 double steady_residual_norm(const DaeSystem& sys, const std::vector<double>& y);
 
-// One KINSOL solve from y0. Does not throw on non-convergence: check `converged`.
+// One KINSOL solve from y0. Does not throw on non-convergence: check `converged`. Throws
+// SolverError naming KINSOL's flag and the exception's message when the system's residual or
+// Jacobian threw (an InputError is rethrown as InputError).
 KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt);
 
 // Steady solve: Newton from y0; if that fails, pseudo-transient continuation (backward-Euler
 // steps of growing size, each solved by Newton, the step grown as the residual falls) and a
-// final Newton solve. Throws SolverError if no verified steady state is reached.
+// final Newton solve. Throws SolverError if no verified steady state is reached. A residual or
+// Jacobian that throws ends the solve at once (as in kinsol_solve): no fallback hides it.
 KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const KinsolOptions& opt,
                           double time_scale, std::string* path = nullptr);
 
