@@ -284,58 +284,32 @@ Validity validity(const Material& m, const RunResult& r) {
 
 struct Internal {
   CheckReport rep;
+  CaseConfig c, base;         // the case checked (a series: its first member), and the stages' base
+  std::string name, series_note;
+  double tol12 = 1e-6;
   Stage s1, s2, s3;
+  const Stage* ref = nullptr;  // the dynamic steady state compared with the reduced form
   Validity val;
   FieldDiff d12, d23, d13;
-  double w_wall = 1;
-  bool have12 = false, have23 = false, have13 = false;
+  double w_wall = 1, worst12 = 0;
+  bool have12 = false, have23 = false, have13 = false, pass12 = false, passf = false;
+  Stability st;
 };
 
-Internal check_internal(const CaseConfig& c_in) {
-  Internal in;
-  CaseConfig c = c_in;
-  ojson& J = in.rep.json;
-  std::string series_note;
-  if (c.is_series()) {
-    const std::string key = c.series.key;
-    const std::string v0 = fmt::format("{}", c.series.values.at(0));
-    c = with_overrides(c, {key + "=" + v0, "series.key=\"\""});
-    series_note = fmt::format("series case: checked on its first member, {} = {}", key, v0);
-  }
-  CaseConfig base = c;
-  base.output.snapshots = false;
-  const double ftol = c.solver.ftol;
-  const double tol12 = std::max(1e-6, 1e4 * ftol);
-  const double max_dw = c.check.max_dw_forms, max_dg = c.check.max_dg_forms;
-  const bool do_stab = c.check.stability;
-  const double eps = c.check.perturbation;
-
-  // the three stages differ from the case in mode, form and polish only
+// Stages 1 to 3: the case with mode, form and polish changed, each a Simulation of its own.
+void run_stages(Internal& in) {
   auto stage_case = [&](Mode mode, Form form) {
-    CaseConfig s = base;
+    CaseConfig s = in.base;
     s.mode = mode;
     s.form = form;
     if (mode == Mode::transient_to_steady) s.solver.polish = true;
     return s;
   };
-  const CaseConfig c1 = stage_case(Mode::transient_to_steady, Form::dynamic);
-  const CaseConfig c2 = stage_case(Mode::steady, Form::dynamic);
-  const CaseConfig c3 = stage_case(Mode::steady, Form::reduced);
-  in.s1 = run_stage("ida", c1);
-  in.s2 = run_stage("kinsol", c2);
-  in.s3 = run_stage("reduced", c3);
-  const Stage* ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : nullptr;
-  if (ref) in.w_wall = ref->out.summary.value("w_wall", 1.0);
-
-  J["case"] = c_in.name;
-  J["scene"] = to_string(c.scene);
-  if (!series_note.empty()) J["note"] = series_note;
-  J["tolerances"] = {{"solver_ftol", ftol},
-                     {"tol_12", tol12},
-                     {"tol_12_rule", "max(1e-6, 1e4 * solver.ftol): two verified steady states of the same discrete "
-                                     "equations differ by ftol times a condition factor"},
-                     {"max_dw_forms", max_dw},
-                     {"max_dg_forms", max_dg}};
+  in.s1 = run_stage("ida", stage_case(Mode::transient_to_steady, Form::dynamic));
+  in.s2 = run_stage("kinsol", stage_case(Mode::steady, Form::dynamic));
+  in.s3 = run_stage("reduced", stage_case(Mode::steady, Form::reduced));
+  in.ref = in.s2.ok ? &in.s2 : in.s1.ok ? &in.s1 : nullptr;
+  if (in.ref) in.w_wall = in.ref->out.summary.value("w_wall", 1.0);
   ojson stages = ojson::array();
   for (const Stage* s : {&in.s1, &in.s2, &in.s3}) {
     ojson e = {{"stage", s->name}, {"ok", s->ok}, {"wall_s", s->seconds}};
@@ -347,37 +321,38 @@ Internal check_internal(const CaseConfig& c_in) {
     }
     stages.push_back(e);
   }
-  J["stages"] = stages;
-  bool passed = in.s1.ok && in.s2.ok && in.s3.ok;
+  in.rep.json["stages"] = stages;
+}
 
-  // 1 vs 2
+// 1 vs 2: numerics, the same discrete equations solved two ways.
+void compare_solvers(Internal& in) {
   ojson j12 = {{"available", in.s1.ok && in.s2.ok}};
-  bool pass12 = false;
   if (in.s1.ok && in.s2.ok) {
     in.have12 = true;
     in.d12 = field_diff(in.s1.out, in.s2.out, in.w_wall);
     bool sc_ok = true;
-    double worst = 0;
     j12["max_dw_over_w_wall"] = in.d12.max_dw;
     j12["max_dg_over_max_g"] = in.d12.max_dg;
     j12["rms_dw_over_w_wall"] = in.d12.rms_dw;
     j12["rms_dg_over_max_g"] = in.d12.rms_dg;
-    j12["scalars"] = scalar_diffs(in.s1.out.summary, in.s2.out.summary, tol12, sc_ok, worst);
-    j12["worst_asserted_scalar_diff"] = worst;
-    pass12 = in.d12.max_dw <= tol12 && in.d12.max_dg <= tol12 && sc_ok;
-    if (!pass12 && (in.d12.max_dg > 0.1 || in.d12.max_dw > 0.1))
+    j12["scalars"] = scalar_diffs(in.s1.out.summary, in.s2.out.summary, in.tol12, sc_ok, in.worst12);
+    j12["worst_asserted_scalar_diff"] = in.worst12;
+    in.pass12 = in.d12.max_dw <= in.tol12 && in.d12.max_dg <= in.tol12 && sc_ok;
+    if (!in.pass12 && (in.d12.max_dg > 0.1 || in.d12.max_dw > 0.1))
       j12["message"] = "the IDA steady limit and the direct KINSOL solve landed on different steady states (branches)";
   } else if (in.s2.ok && !in.s1.ok && in.s1.out.state == EndState::arrested) {
     j12["message"] = "IDA from the initial state collapsed to g = 0 (no flow) while KINSOL found a flowing state: "
                      "different branches";
   }
-  j12["pass"] = pass12;
-  J["ida_vs_kinsol"] = j12;
-  passed = passed && pass12;
+  j12["pass"] = in.pass12;
+  in.rep.json["ida_vs_kinsol"] = j12;
+}
 
-  // forms: 2 (or 1) vs 3
+// 2 (or 1) vs 3: physics, the dynamic form against its linearisation; and where the
+// linearisation holds on the dynamic solution.
+void compare_forms(Internal& in) {
+  const Stage* ref = in.ref;
   ojson jf = {{"available", ref != nullptr && in.s3.ok}};
-  bool passf = false;
   if (ref && in.s3.ok) {
     in.have23 = true;
     in.d23 = field_diff(ref->out, in.s3.out, in.w_wall);
@@ -395,74 +370,107 @@ Internal check_internal(const CaseConfig& c_in) {
       jf["ida_vs_reduced"] = {{"max_dw_over_w_wall", in.d13.max_dw}, {"rms_dw_over_w_wall", in.d13.rms_dw},
                               {"max_dg_over_max_g", in.d13.max_dg}, {"rms_dg_over_max_g", in.d13.rms_dg}};
     }
-    passf = in.d23.max_dw <= max_dw && in.d23.max_dg <= max_dg;
+    in.passf = in.d23.max_dw <= in.c.check.max_dw_forms && in.d23.max_dg <= in.c.check.max_dg_forms;
   }
-  jf["pass"] = passf;
-  J["dynamic_vs_reduced"] = jf;
-  passed = passed && passf;
-
-  // validity of the linearisation on the dynamic solution
+  jf["pass"] = in.passf;
+  in.rep.json["dynamic_vs_reduced"] = jf;
   if (ref) {
-    in.val = validity(c.material, ref->out);
-    J["validity"] = {{"definition", "|R_reduced - R_dynamic| / (|mu_s - mu| + b I^alpha) on the dynamic steady state "
-                                    "(the reduced equation's residual relative to its local terms)"},
-                     {"fraction_below_0.1", in.val.frac_below_0p1},
-                     {"median", in.val.median_residual},
-                     {"max", in.val.max_residual}};
+    in.val = validity(in.c.material, ref->out);
+    in.rep.json["validity"] = {
+        {"definition", "|R_reduced - R_dynamic| / (|mu_s - mu| + b I^alpha) on the dynamic steady state "
+                       "(the reduced equation's residual relative to its local terms)"},
+        {"fraction_below_0.1", in.val.frac_below_0p1},
+        {"median", in.val.median_residual},
+        {"max", in.val.max_residual}};
   }
+}
 
-  // stability
-  Stability st;
-  if (do_stab && in.s2.ok) {
-    st = stability_check(base, in.s2.out.y, in.w_wall, eps, tol12);
-    J["stability"] = {{"ran", true},
-                      {"perturbation", eps},
-                      {"pattern", "ln g += perturbation * cos(pi s_x) [cos(pi s_z)], s in [0, 1] across the domain"},
-                      {"returned", st.returned},
-                      {"collapsed_to_g0", st.collapsed},
-                      {"reached_steady", st.reached_steady},
-                      {"initial_max_dln_g", jnum(st.initial_dist)},
-                      {"end_max_dln_g", jnum(st.end_dist)},
-                      {"end_max_dw_over_w_wall", jnum(st.end_dw)},
-                      {"polished_max_dln_g", jnum(st.polished_dist)},
-                      {"polished_max_dw_over_w_wall", jnum(st.polished_dw)},
-                      {"t_end_s", jnum(st.t_end)},
-                      {"ida_steps", st.steps},
-                      {"message", st.message},
-                      {"pass", st.returned}};
-    passed = passed && st.returned;
-  } else {
-    J["stability"] = {{"ran", false}, {"reason", do_stab ? "stage kinsol failed" : "check.stability = false"}};
+// Stage 4: the stability restart from the direct steady state.
+void check_stability(Internal& in) {
+  const double eps = in.c.check.perturbation;
+  if (!in.c.check.stability || !in.s2.ok) {
+    in.rep.json["stability"] = {{"ran", false},
+                                {"reason", in.c.check.stability ? "stage kinsol failed" : "check.stability = false"}};
+    return;
   }
-  J["passed"] = passed;
-  in.rep.passed = passed;
+  const Stability& st = in.st = stability_check(in.base, in.s2.out.y, in.w_wall, eps, in.tol12);
+  in.rep.json["stability"] = {{"ran", true},
+                              {"perturbation", eps},
+                              {"pattern", "ln g += perturbation * cos(pi s_x) [cos(pi s_z)], s in [0, 1] across the domain"},
+                              {"returned", st.returned},
+                              {"collapsed_to_g0", st.collapsed},
+                              {"reached_steady", st.reached_steady},
+                              {"initial_max_dln_g", jnum(st.initial_dist)},
+                              {"end_max_dln_g", jnum(st.end_dist)},
+                              {"end_max_dw_over_w_wall", jnum(st.end_dw)},
+                              {"polished_max_dln_g", jnum(st.polished_dist)},
+                              {"polished_max_dw_over_w_wall", jnum(st.polished_dw)},
+                              {"t_end_s", jnum(st.t_end)},
+                              {"ida_steps", st.steps},
+                              {"message", st.message},
+                              {"pass", st.returned}};
+}
 
-  // text table
-  std::string t = fmt::format("ngf check {} ({})\n", c_in.name, to_string(c.scene));
-  if (!series_note.empty()) t += "  " + series_note + "\n";
+// The short table printed on the terminal.
+std::string report_text(const Internal& in) {
+  const double max_dw = in.c.check.max_dw_forms, max_dg = in.c.check.max_dg_forms;
+  std::string t = fmt::format("ngf check {} ({})\n", in.name, to_string(in.c.scene));
+  if (!in.series_note.empty()) t += "  " + in.series_note + "\n";
   for (const Stage* s : {&in.s1, &in.s2, &in.s3})
     t += fmt::format("  stage {:<8} {:<4} {:7.3f} s  {}\n", s->name, s->ok ? "ok" : "FAIL", s->seconds,
                      s->ok ? s->out.summary.value("solve_path", "") : s->error);
   if (in.have12)
     t += fmt::format("  1 vs 2  max|dw|/w_wall {:.2e}  max|dg|/max g {:.2e}  worst scalar {:.2e}  (tol {:.1e})  {}\n",
-                     in.d12.max_dw, in.d12.max_dg, j12["worst_asserted_scalar_diff"].get<double>(), tol12, pf(pass12));
+                     in.d12.max_dw, in.d12.max_dg, in.worst12, in.tol12, pf(in.pass12));
   else
     t += "  1 vs 2  not available  FAIL\n";
   if (in.have23)
     t += fmt::format("  2 vs 3  max|dw|/w_wall {:.2e} (<= {:.3g})  max|dg|/max g {:.2e} (<= {:.3g})  rms {:.2e} / {:.2e}  {}\n",
-                     in.d23.max_dw, max_dw, in.d23.max_dg, max_dg, in.d23.rms_dw, in.d23.rms_dg, pf(passf));
+                     in.d23.max_dw, max_dw, in.d23.max_dg, max_dg, in.d23.rms_dw, in.d23.rms_dg, pf(in.passf));
   else
     t += "  2 vs 3  not available  FAIL\n";
-  if (ref)
+  if (in.ref)
     t += fmt::format("  validity (reduced residual on the dynamic state): {:.1f} % of cells below 0.1, max {:.2e}\n",
                      100 * in.val.frac_below_0p1, in.val.max_residual);
-  if (st.ran)
-    t += fmt::format("  stability (ln g + {:.1e}): {}; end |d ln g| {:.2e}, polished {:.2e}  {}\n", eps, st.message,
-                     st.end_dist, st.polished_dist, pf(st.returned));
+  if (in.st.ran)
+    t += fmt::format("  stability (ln g + {:.1e}): {}; end |d ln g| {:.2e}, polished {:.2e}  {}\n", in.c.check.perturbation,
+                     in.st.message, in.st.end_dist, in.st.polished_dist, pf(in.st.returned));
   else
-    t += fmt::format("  stability: not run ({})\n", J["stability"]["reason"].get<std::string>());
-  t += fmt::format("  check: {}\n", passed ? "PASSED" : "FAILED");
-  in.rep.text = t;
+    t += fmt::format("  stability: not run ({})\n", in.rep.json["stability"]["reason"].get<std::string>());
+  t += fmt::format("  check: {}\n", in.rep.passed ? "PASSED" : "FAILED");
+  return t;
+}
+
+Internal check_internal(const CaseConfig& c_in) {
+  Internal in;
+  in.name = c_in.name;
+  in.c = c_in;
+  if (in.c.is_series()) {
+    const std::string key = in.c.series.key;
+    const std::string v0 = fmt::format("{}", in.c.series.values.at(0));
+    in.c = with_overrides(in.c, {key + "=" + v0, "series.key=\"\""});
+    in.series_note = fmt::format("series case: checked on its first member, {} = {}", key, v0);
+  }
+  in.base = in.c;
+  in.base.output.snapshots = false;
+  in.tol12 = std::max(1e-6, 1e4 * in.c.solver.ftol);
+  ojson& J = in.rep.json;
+  J["case"] = in.name;
+  J["scene"] = to_string(in.c.scene);
+  if (!in.series_note.empty()) J["note"] = in.series_note;
+  J["tolerances"] = {{"solver_ftol", in.c.solver.ftol},
+                     {"tol_12", in.tol12},
+                     {"tol_12_rule", "max(1e-6, 1e4 * solver.ftol): two verified steady states of the same discrete "
+                                     "equations differ by ftol times a condition factor"},
+                     {"max_dw_forms", in.c.check.max_dw_forms},
+                     {"max_dg_forms", in.c.check.max_dg_forms}};
+  run_stages(in);
+  compare_solvers(in);
+  compare_forms(in);
+  check_stability(in);
+  in.rep.passed = in.s1.ok && in.s2.ok && in.s3.ok && in.pass12 && in.passf && (!in.st.ran || in.st.returned);
+  J["passed"] = in.rep.passed;
+  in.rep.text = report_text(in);
   return in;
 }
 

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "ngf/errors.hpp"
@@ -18,6 +19,7 @@ namespace ngf {
 namespace {
 
 struct Member {
+  std::optional<CaseConfig> c;  // none: the member's case is not valid (error says why)
   std::string name, value_text;
   double value = 0.0;
   nlohmann::json summary;
@@ -33,27 +35,32 @@ std::string value_tag(double v) {
   return s;
 }
 
-}  // namespace
-
-int run_series(const CaseConfig& base, const std::string& dir, int threads) {
+// The members: the base case with the key set, named after the value, without the series. Each
+// is validated as a case of its own; a value that is out of range for the key fails that member
+// only (like a member whose solve fails).
+std::vector<Member> make_members(const CaseConfig& base) {
   const std::string& key = base.series.key;
-  const std::vector<double>& values = base.series.values;
   const std::string short_key = key.substr(key.find('.') + 1);
-  std::vector<Member> members(values.size());
-  std::vector<CaseConfig> cases;
-  for (std::size_t k = 0; k < values.size(); ++k) {
-    Member& m = members[k];
-    m.value = values[k];
-    m.value_text = fmt::format("{}", values[k]);
-    m.name = fmt::format("{}_{}{}", base.name, short_key, value_tag(values[k]));
-    // the member is the base case with the key set, named after the value, without the series
-    // (validated again as a case of its own: a value may be out of range for the key)
-    CaseConfig c = with_overrides(base, {key + "=" + m.value_text, "case.name=\"" + m.name + "\"", "series.key=\"\""});
-    for (std::size_t j = 0; j < k; ++j)
-      if (members[j].name == m.name)
-        throw InputError(fmt::format("series.values: {} appears twice (members must differ)", m.value_text));
-    cases.push_back(c);
+  std::vector<Member> members;
+  for (double v : base.series.values) {
+    Member m;
+    m.value = v;
+    m.value_text = fmt::format("{}", v);
+    m.name = fmt::format("{}_{}{}", base.name, short_key, value_tag(v));
+    for (const Member& o : members)
+      if (o.name == m.name) throw InputError(fmt::format("series.values: {} appears twice (members must differ)", m.value_text));
+    try {
+      m.c = with_overrides(base, {key + "=" + m.value_text, "case.name=\"" + m.name + "\"", "series.key=\"\""});
+    } catch (const InputError& e) {
+      m.error = e.what();
+    }
+    members.push_back(std::move(m));
   }
+  return members;
+}
+
+// Runs the members on `threads` threads (members differ in cost: each takes the next one).
+void run_members(std::vector<Member>& members, const std::string& dir, int threads) {
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min<int>(threads, static_cast<int>(members.size()));
   std::atomic<std::size_t> next{0};
@@ -67,22 +74,28 @@ int run_series(const CaseConfig& base, const std::string& dir, int threads) {
       try {
         std::error_code ec;
         std::filesystem::remove(std::filesystem::path(mdir) / "error.json", ec);
-        const RunResult r = run_and_write(cases[k], mdir);
-        m.summary = r.summary;
+        if (!m.c) throw InputError(m.error);
+        m.summary = run_and_write(*m.c, mdir).summary;
       } catch (const std::exception& e) {
         m.error = e.what();
         record_run_failure(mdir, m.name, dynamic_cast<const InputError*>(&e) ? "input" : "solver", m.error);
       }
       std::lock_guard<std::mutex> lock(print);
-      std::cout << fmt::format("  {:<40} {}\n", m.name, m.error.empty() ? fmt::format("{} ({:.2f} s)", m.summary["state"].get<std::string>(),
-                                                                                         m.summary["solve_wall_time_s"].get<double>())
-                                                                          : "FAILED: " + m.error);
+      std::cout << fmt::format("  {:<40} {}\n", m.name,
+                               m.error.empty() ? fmt::format("{} ({:.2f} s)", m.summary["state"].get<std::string>(),
+                                                             m.summary["solve_wall_time_s"].get<double>())
+                                               : "FAILED: " + m.error);
     }
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
+}
 
+// The table of the members' summaries (DIR/series.csv, DIR/series.json); returns the number of
+// failed members.
+int write_table(const std::vector<Member>& members, const CaseConfig& base, const std::string& dir) {
+  const std::string& key = base.series.key;
   // table: the key's value and the scalar entries of each summary (band fit and dome flattened)
   nlohmann::ordered_json table = nlohmann::ordered_json::array();
   std::vector<std::string> cols;
@@ -136,6 +149,14 @@ int run_series(const CaseConfig& base, const std::string& dir, int threads) {
   write_text_atomic((std::filesystem::path(dir) / "series.json").string(),
                     nlohmann::ordered_json({{"case", base.name}, {"key", key}, {"members", table}}).dump(2) + "\n");
   return failed;
+}
+
+}  // namespace
+
+int run_series(const CaseConfig& base, const std::string& dir, int threads) {
+  std::vector<Member> members = make_members(base);
+  run_members(members, dir, threads);
+  return write_table(members, base, dir);
 }
 
 }  // namespace ngf
