@@ -53,7 +53,9 @@ add_library(ngf_core STATIC
   src/scenes/local_limit.cpp
   src/scenes/split_bottom.cpp
   src/config/case.cpp
+  src/config/config.cpp
   src/config/schema.cpp
+  src/config/validate.cpp
   src/io/hdf5_writer.cpp
   src/io/summary.cpp
   src/io/xdmf.cpp

@@ -1,0 +1,312 @@
+// The checks of a case at load: every value finite and in range, orderings and cross-key rules,
+// each message naming the key, its value and the fix; and the "auto" keys the case alone decides.
+// Inputs are checked before the values derived from them, so a message names the cause.
+#include <algorithm>
+#include <cmath>
+#include <fmt/core.h>
+#include <fmt/format.h>
+#include <limits>
+#include <numbers>
+
+#include "ngf/errors.hpp"
+#include "ngf/mesh/grid.hpp"
+#include "schema.hpp"
+
+namespace ngf::config_detail {
+
+namespace {
+
+void require(bool ok, const std::string& msg) {
+  if (!ok) throw InputError(msg);
+}
+
+// Gravity normal to the layer, which loads P (0 when the weight does not), as the scenes use it.
+double normal_gravity(const CaseConfig& c) {
+  switch (c.scene) {
+    case SceneKind::chute: return c.G * std::cos(c.geometry.theta_deg * std::numbers::pi / 180.0);
+    case SceneKind::split_bottom: return c.G;
+    case SceneKind::planar_shear: return c.pressure.gravity ? c.G : 0.0;
+    case SceneKind::annular: return 0.0;
+  }
+  return 0.0;
+}
+
+// The domain of a 1D scene along its axis (m).
+std::pair<double, double> domain_1d(const CaseConfig& c) {
+  switch (c.scene) {
+    case SceneKind::planar_shear: return {0.0, c.geometry.L};
+    case SceneKind::annular: return {c.geometry.R_i, c.geometry.R_o};
+    default: return {0.0, c.geometry.H};
+  }
+}
+
+void positive(const char* key, double v, const std::string& why) {
+  require(std::isfinite(v) && v > 0.0, fmt::format("{} = {}: must be positive ({})", key, v, why));
+}
+
+void check_material(const CaseConfig& c) {
+  const Material& m = c.material;
+  positive("material.mu_s", m.mu_s, "the static yield stress ratio");
+  positive("material.b", m.b, "the local rheology coefficient");
+  positive("material.alpha", m.alpha, "the rate exponent");
+  positive("material.d", m.d, "the particle diameter in m");
+  positive("material.rho", m.rho, "the particle density in kg/m^3");
+  positive("material.phi", m.phi, "the solid fraction");
+  positive("material.t0", m.t0, "the fluidity time scale in s");
+  require(m.phi <= 1.0, fmt::format("material.phi = {}: a solid fraction cannot exceed 1", m.phi));
+  require(std::isfinite(m.A) && m.A > 0.0,
+          fmt::format("material.A = {}: must be positive; A = 0 is the local limit, which this solver "
+                      "does not integrate (use output.local_solution = true for the local profile)", m.A));
+  require(std::isfinite(m.drho) && m.drho >= 0.0, fmt::format("material.drho = {}: must be >= 0", m.drho));
+}
+
+void check_geometry_1d(const CaseConfig& c) {
+  const auto& g = c.geometry;
+  if (c.scene == SceneKind::planar_shear) {
+    positive("geometry.L", g.L, "m");
+    require(std::isfinite(c.G) && c.G >= 0.0, fmt::format("gravity.G = {}: must be >= 0 (m/s^2)", c.G));
+  } else if (c.scene == SceneKind::annular) {
+    positive("geometry.R_i", g.R_i, "m");
+    require(std::isfinite(g.R_o) && g.R_o > g.R_i, fmt::format("geometry.R_o = {}: must exceed R_i = {} (m)", g.R_o, g.R_i));
+  } else {  // chute
+    positive("geometry.H", g.H, "m");
+    require(std::isfinite(g.theta_deg) && g.theta_deg > 0.0 && g.theta_deg < 90.0,
+            fmt::format("geometry.theta_deg = {}: must lie in (0, 90)", g.theta_deg));
+    require(std::isfinite(c.G) && c.G > 0.0, fmt::format("gravity.G = {}: a chute needs gravity > 0", c.G));
+    require(c.material.drho > 0.0,
+            fmt::format("material.drho = {}: a chute flows under its weight, which needs drho > 0", c.material.drho));
+  }
+}
+
+void check_geometry_2d(const CaseConfig& c) {
+  const auto& g = c.geometry;
+  positive("geometry.R_shaft", g.R_shaft, "m");
+  require(std::isfinite(g.R_S) && g.R_S > g.R_shaft,
+          fmt::format("geometry.R_S = {}: must exceed R_shaft = {} (m)", g.R_S, g.R_shaft));
+  require(std::isfinite(g.R_out) && g.R_out > g.R_S, fmt::format("geometry.R_out = {}: must exceed R_S = {} (m)", g.R_out, g.R_S));
+  positive("geometry.H", g.H, "m");
+  const double room = std::min(g.R_S - g.R_shaft, g.R_out - g.R_S);
+  require(std::isfinite(g.split_width) && g.split_width >= 0.0 && g.split_width < room,
+          fmt::format("geometry.split_width = {}{}: must lie in [0, distance from R_S to the nearest wall) = [0, {})",
+                      g.split_width, c.auto_keys.count("geometry.split_width") ? " (auto: material.d)" : "", room));
+  require(std::isfinite(c.G) && c.G >= 0.0, fmt::format("gravity.G = {}: must be >= 0 (m/s^2)", c.G));
+}
+
+// One wall driven by a speed or a stress/torque: the unused value must stay unset (nan).
+void check_drive_pair(const CaseConfig& c, const char* speed_key, double speed, const char* load_key, double load,
+                      DriveKind load_kind, const std::string& load_what) {
+  const std::string kind = to_string(c.drive.kind);
+  if (c.drive.kind == DriveKind::speed) {
+    require(std::isfinite(speed) && speed != 0.0,
+            fmt::format("{} = {}: must be non-zero ({})", speed_key, speed, c.scene == SceneKind::annular ? "rad/s" : "m/s"));
+    require(std::isnan(load), fmt::format("{} = {} is set but drive.kind = \"speed\" (remove it or set it to nan)", load_key, load));
+  } else if (c.drive.kind == load_kind) {
+    require(std::isfinite(load) && load != 0.0,
+            fmt::format("{} = {}: set a non-zero {} for drive.kind = \"{}\"", load_key, load, load_what, kind));
+    require(!c.user_set.count(speed_key) || std::isnan(speed),
+            fmt::format("{} = {} is set but drive.kind = \"{}\" (remove it or set it to nan)", speed_key, speed, kind));
+  }
+}
+
+void check_drive(const CaseConfig& c) {
+  const auto& d = c.drive;
+  if (c.scene == SceneKind::planar_shear)
+    check_drive_pair(c, "drive.wall_speed", d.wall_speed, "drive.wall_stress", d.wall_stress, DriveKind::stress,
+                     "wall stress in Pa");
+  else if (c.scene == SceneKind::annular)
+    check_drive_pair(c, "drive.inner_speed", d.inner_speed, "drive.inner_torque", d.inner_torque, DriveKind::torque,
+                     "torque per unit height in N m/m");
+  else if (c.scene == SceneKind::split_bottom)
+    require(std::isfinite(d.omega0) && d.omega0 != 0.0, fmt::format("drive.omega0 = {}: must be non-zero (rad/s)", d.omega0));
+}
+
+void check_pressure(const CaseConfig& c) {
+  const auto& p = c.pressure;
+  require(std::isfinite(p.P_top) && p.P_top >= 0.0, fmt::format("pressure.P_top = {}: must be >= 0 Pa", p.P_top));
+  require(std::isfinite(p.P_min) && p.P_min >= 0.0, fmt::format("pressure.P_min = {}: must be >= 0 Pa", p.P_min));
+  // without a top load, only the weight of the layer (drho > 0 under gravity) gives P > 0
+  const bool weight = normal_gravity(c) > 0.0 && c.material.drho > 0.0;
+  if (c.scene == SceneKind::split_bottom)
+    require(p.P_top > 0.0 || weight,
+            fmt::format("pressure.P_top = {} with gravity.G = {}, material.drho = {}: pressure is zero everywhere: "
+                        "set pressure.P_top > 0 or gravity", p.P_top, c.G, c.material.drho));
+  else
+    require(p.P_top > 0.0 || weight,
+            fmt::format("pressure.P_top = {}: pressure is zero everywhere: set pressure.P_top > 0 (or pressure.gravity = "
+                        "true with drho > 0)", p.P_top));
+}
+
+void check_fluidity_end(FluidityBCKind kind, const char* kind_key, double g, const char* value_key) {
+  if (kind == FluidityBCKind::value)
+    require(std::isfinite(g) && g >= 0.0, fmt::format("{} = {}: must be >= 0 (1/s)", value_key, g));
+  else
+    require(g == 0.0, fmt::format("{} = {} is set but {} is not \"value\"", value_key, g, kind_key));
+}
+
+// An axis exactly as the scene builds it: the stretching limits of Axis are checked at load.
+void check_axis(const AxisSpec& spec, const std::string& keys) {
+  try {
+    const Axis axis(spec);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", keys, e.what()));
+  }
+}
+
+void check_grid(const CaseConfig& c) {
+  const auto& g = c.grid;
+  if (!is_2d(c.scene)) {
+    require(g.n >= 3, fmt::format("grid.n = {}: at least 3 cells are needed", g.n));
+    require(g.n <= 1000000, fmt::format("grid.n = {}: too many cells for a 1D scene (at most 1000000)", g.n));
+    require(g.beta >= 0.0 && g.beta <= 20.0, fmt::format("grid.beta = {}: must lie in [0, 20]", g.beta));
+    const auto [lo, hi] = domain_1d(c);
+    check_axis({lo, hi, g.n, g.cluster, g.beta},
+               fmt::format("grid.n = {}, grid.cluster = \"{}\", grid.beta = {}", g.n, to_string(g.cluster), g.beta));
+    return;
+  }
+  require(g.nr >= 3 && g.nz >= 3,
+          fmt::format("grid.nr = {}, grid.nz = {}: at least 3 cells per direction are needed", g.nr, g.nz));
+  // about 5 kB per cell at the factorisation (400 x 200 cells: 416 MB)
+  const long long cells = static_cast<long long>(g.nr) * g.nz;
+  require(cells <= 1000000, fmt::format("grid.nr x grid.nz = {}: at most 1 million cells (about 5 GB)", cells));
+  require(g.r_beta >= 0.0 && g.r_beta <= 20.0, fmt::format("grid.r_beta = {}: must lie in [0, 20]", g.r_beta));
+  require(g.z_beta >= 0.0 && g.z_beta <= 20.0, fmt::format("grid.z_beta = {}: must lie in [0, 20]", g.z_beta));
+  require(g.r_wall_beta >= 0.0 && g.r_wall_beta <= 10.0, fmt::format("grid.r_wall_beta = {}: must lie in [0, 10]", g.r_wall_beta));
+  const double rb = g.r_beta, wb = g.r_wall_beta;
+  const auto& geo = c.geometry;
+  check_axis({geo.R_shaft, geo.R_out, g.nr, rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
+              rb > 0 ? rb : wb, geo.R_S, wb},
+             fmt::format("grid.nr = {}, grid.r_beta = {}, grid.r_wall_beta = {}", g.nr, rb, wb));
+  check_axis({0.0, geo.H, g.nz, g.z_beta > 0 ? Cluster::low : Cluster::none, g.z_beta, 0.0},
+             fmt::format("grid.nz = {}, grid.z_beta = {}", g.nz, g.z_beta));
+}
+
+void check_solver(const CaseConfig& c) {
+  const auto& s = c.solver;
+  require(c.form != Form::reduced || c.mode == Mode::steady,
+          fmt::format("case.form = \"reduced\" is a steady form: use case.mode = \"steady\" (not \"{}\")", to_string(c.mode)));
+  require(s.mu_eps > 0.0 && s.mu_eps < 1e-3, fmt::format("solver.mu_eps = {}: must lie in (0, 1e-3)", s.mu_eps));
+  require(s.ftol > 0.0 && s.ftol < 1.0, fmt::format("solver.ftol = {}: must lie in (0, 1)", s.ftol));
+  require(s.max_iters >= 1 && s.max_iters <= 100000, fmt::format("solver.max_iters = {}: must lie in [1, 100000]", s.max_iters));
+  require(s.arrest_ratio > 0.0 && s.arrest_ratio < 1.0, fmt::format("solver.arrest_ratio = {}: must lie in (0, 1)", s.arrest_ratio));
+  require(s.rtol > 0.0 && s.rtol < 1.0, fmt::format("solver.rtol = {}: must lie in (0, 1)", s.rtol));
+  require(std::isfinite(s.atol) && s.atol > 0.0, fmt::format("solver.atol = {}: must be positive", s.atol));
+  require(std::isfinite(s.t_end) && s.t_end > 0.0, fmt::format("solver.t_end = {}: must be positive (s)", s.t_end));
+  require(s.max_steps >= 1, fmt::format("solver.max_steps = {}: must be at least 1", s.max_steps));
+  // n_out + 1 output times (and field snapshots) are kept in memory
+  require(s.n_out >= 2 && s.n_out <= 100000, fmt::format("solver.n_out = {}: must lie in [2, 100000]", s.n_out));
+  for (std::size_t k = 0; k < s.output_times.size(); ++k) {
+    const double t = s.output_times[k];
+    require(t >= 0.0 && t <= s.t_end && (k == 0 || t > s.output_times[k - 1]),
+            fmt::format("solver.output_times[{}] = {}: solver.output_times must increase and lie in [0, solver.t_end] "
+                        "= [0, {}] s", k, t, s.t_end));
+  }
+  require(std::isfinite(s.ss_tol) && s.ss_tol > 0.0, fmt::format("solver.ss_tol = {}: must be positive", s.ss_tol));
+}
+
+void check_probes(const CaseConfig& c) {
+  const std::vector<double>& p = c.output.probes;
+  if (!is_2d(c.scene)) {
+    const auto [lo, hi] = domain_1d(c);
+    for (double x : p)
+      require(x >= lo && x <= hi, fmt::format("output.probes: {} m lies outside the domain [{}, {}] m", x, lo, hi));
+    return;
+  }
+  const auto& g = c.geometry;
+  require(p.size() % 2 == 0,
+          fmt::format("output.probes: split_bottom takes pairs (r/R_S, z/H); {} values given", p.size()));
+  for (std::size_t k = 0; k < p.size(); k += 2) {
+    const double r = p[k] * g.R_S, z = p[k + 1] * g.H;
+    require(r >= g.R_shaft && r <= g.R_out && z >= 0.0 && z <= g.H,
+            fmt::format("output.probes: ({}, {}) lies outside the cell (r = {} m must lie in [R_shaft, R_out] = [{}, {}] m, "
+                        "z = {} m in [0, H] = [0, {}] m)", p[k], p[k + 1], r, g.R_shaft, g.R_out, z, g.H));
+  }
+}
+
+void check_check(const CaseConfig& c) {
+  const auto& k = c.check;
+  require(std::isfinite(k.max_dw_forms) && k.max_dw_forms >= 0.0,
+          fmt::format("check.max_dw_forms = {}: must be >= 0", k.max_dw_forms));
+  require(std::isfinite(k.max_dg_forms) && k.max_dg_forms >= 0.0,
+          fmt::format("check.max_dg_forms = {}: must be >= 0", k.max_dg_forms));
+  require(std::isfinite(k.perturbation) && k.perturbation > 0.0,
+          fmt::format("check.perturbation = {}: must be positive", k.perturbation));
+}
+
+// A series sweeps one numeric key the scene uses; every member must itself be a valid case.
+void check_series(const CaseConfig& c) {
+  if (!c.is_series()) return;
+  const std::string& key = c.series.key;
+  const Entry* k = find_entry(key);
+  require(k != nullptr, fmt::format("series.key = \"{}\": unknown key", key));
+  require(key.rfind("series.", 0) != 0 && key.rfind("case.", 0) != 0,
+          fmt::format("series.key = \"{}\": a series cannot sweep case.* or series.* keys", key));
+  require(applies(*k, c.scene), fmt::format("series.key = \"{}\": the key is not used by scene '{}'", key, to_string(c.scene)));
+  require(is_numeric(k->type), fmt::format("series.key = \"{}\": the key is not a number (series.values are numbers)", key));
+  require(!c.series.values.empty(), "series.key is set but series.values is empty");
+  std::vector<std::string> seen;
+  for (double v : c.series.values) {
+    const std::string text = fmt::format("{}", v);
+    require(std::isfinite(v), fmt::format("series.values: {} is not a finite number", text));
+    require(std::find(seen.begin(), seen.end(), text) == seen.end(),
+            fmt::format("series.values: {} appears twice (members must differ)", text));
+    seen.push_back(text);
+    try {
+      (void)with_overrides(c, {key + "=" + text, "series.key=\"\""});
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("series.values: the member {} = {}: {}", key, text, e.what()));
+    }
+  }
+}
+
+}  // namespace
+
+void resolve_auto(CaseConfig& c) {
+  const auto is_auto = [&](const char* key) { return c.auto_keys.count(key) > 0; };
+  Material preset;
+  if (!Material::preset(c.material_preset, preset)) throw InputError("material.preset: unknown preset");
+  struct Item {
+    const char* key;
+    double Material::*field;
+  };
+  static const Item items[] = {{"material.mu_s", &Material::mu_s}, {"material.A", &Material::A},
+                               {"material.b", &Material::b},       {"material.alpha", &Material::alpha},
+                               {"material.d", &Material::d},       {"material.rho", &Material::rho},
+                               {"material.drho", &Material::drho}, {"material.phi", &Material::phi}};
+  for (const Item& it : items)
+    if (is_auto(it.key)) c.material.*it.field = preset.*it.field;
+  const Material& m = c.material;
+  // the weight of half a particle layer, in the order of operations the scenes have always used
+  if (is_auto("pressure.P_min")) c.pressure.P_min = 0.5 * m.phi * m.drho * normal_gravity(c) * m.d;
+  if (is_auto("solver.t_end")) c.solver.t_end = 1e4 * m.t0;
+  if (is_auto("geometry.split_width")) c.geometry.split_width = m.d;
+  // A wall driven by a stress or torque has no speed: the default speed is unset (nan) then, so
+  // that the resolved case, where every key is set, loads back; it returns with drive.kind = speed.
+  const auto speed_default = [&](const char* key, double& speed) {
+    if (c.user_set.count(key)) return;
+    if (c.drive.kind != DriveKind::speed) speed = std::numeric_limits<double>::quiet_NaN();
+    else if (std::isnan(speed)) speed = std::get<double>(find_entry(key)->def);
+  };
+  if (c.scene == SceneKind::planar_shear) speed_default("drive.wall_speed", c.drive.wall_speed);
+  if (c.scene == SceneKind::annular) speed_default("drive.inner_speed", c.drive.inner_speed);
+}
+
+void validate(const CaseConfig& c) {
+  check_material(c);
+  if (is_2d(c.scene)) check_geometry_2d(c);
+  else check_geometry_1d(c);
+  check_drive(c);
+  check_pressure(c);
+  if (!is_2d(c.scene)) {
+    check_fluidity_end(c.fluidity.bc_lo, "fluidity.bc_lo", c.fluidity.g_lo, "fluidity.g_lo");
+    check_fluidity_end(c.fluidity.bc_hi, "fluidity.bc_hi", c.fluidity.g_hi, "fluidity.g_hi");
+  }
+  check_grid(c);
+  if (c.initial.g)
+    require(std::isfinite(*c.initial.g) && *c.initial.g > 0.0, fmt::format("initial.g = {}: must be positive (1/s)", *c.initial.g));
+  check_solver(c);
+  check_probes(c);
+  check_check(c);
+  check_series(c);
+}
+
+}  // namespace ngf::config_detail
