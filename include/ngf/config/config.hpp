@@ -5,6 +5,7 @@
 // each key to its field, so the resolved case written beside every result is generated from the
 // typed values themselves.
 #pragma once
+#include <cmath>
 #include <map>
 #include <optional>
 #include <set>
@@ -56,9 +57,9 @@ struct CaseConfig {
   struct Drive {
     DriveKind kind = DriveKind::speed;
     double wall_speed = 1e-3;    // m/s (planar, speed)
-    double wall_stress = 0.0;    // Pa (planar, stress); NaN when unset
+    double wall_stress = NAN;    // Pa (planar, stress); NaN when unset
     double inner_speed = 0.01;   // rad/s (annular, speed)
-    double inner_torque = 0.0;   // N m/m (annular, torque); NaN when unset
+    double inner_torque = NAN;   // N m/m (annular, torque); NaN when unset
     double omega0 = 0.02;        // rad/s (split_bottom)
   } drive;
 
