@@ -69,67 +69,89 @@ double falling_crossing(const std::vector<double>& r, const std::vector<double>&
 
 bool finite3(double a, double b, double c) { return std::isfinite(a) && std::isfinite(b) && std::isfinite(c); }
 
-}  // namespace
+// The finite points sorted by r, with what the first guess and the flags need from them.
+struct Points {
+  Problem P;             // the sorted points; P.L = range once fittable()
+  bool dropped = false;  // a non-finite point was dropped
+  std::size_t imax = 0;  // index of the maximum of v
+  double r_min = kNaN, r_max = kNaN, range = kNaN, v_max = kNaN, v_min = kNaN;
+  double h_min = std::numeric_limits<double>::infinity();  // smallest positive spacing of r
+  std::size_t distinct = 0;                                // number of distinct r
 
-// Degenerate inputs: sizes differ, no finite point, or fewer than 3 distinct r: no fit, R_c =
-// delta = rms = NaN, A0 = max v (NaN if none), ok = false, ill_conditioned = true. Otherwise the
-// returned values are finite; with no band in the data (e.g. all zero) R_c and delta stay near
-// the fallback guess (mid-range, a tenth of the range) or drift outside the range, and the fit
-// is flagged. The condition number is that of J^T J in the unit-free (R_c/L, delta/L, A0).
-ErfFit fit_erf_band(const std::vector<double>& r_in, const std::vector<double>& v_in) {
-  ErfFit out;
-  out.R_c = out.delta = out.A0 = out.rms = kNaN;
-  out.ill_conditioned = true;
-  if (r_in.size() != v_in.size()) return out;
+  bool fittable() const { return distinct >= 3 && range > 0.0; }
+};
 
-  // Finite points sorted by r; dropping a non-finite point flags the fit.
+// Finite points sorted by r; dropping a non-finite point flags the fit.
+Points finite_sorted_points(const std::vector<double>& r_in, const std::vector<double>& v_in) {
+  Points d;
   std::vector<std::pair<double, double>> pts;
   pts.reserve(r_in.size());
-  bool dropped = false;
   for (std::size_t i = 0; i < r_in.size(); ++i) {
     if (std::isfinite(r_in[i]) && std::isfinite(v_in[i]))
       pts.emplace_back(r_in[i], v_in[i]);
     else
-      dropped = true;
+      d.dropped = true;
   }
   std::stable_sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  Problem P;
+  Problem& P = d.P;
   for (const auto& [ri, vi] : pts) {
     P.r.push_back(ri);
     P.v.push_back(vi);
   }
   const std::size_t n = P.r.size();
-  if (n == 0) return out;
-  const double r_min = P.r.front(), r_max = P.r.back(), range = r_max - r_min;
-  const auto imax = static_cast<std::size_t>(std::max_element(P.v.begin(), P.v.end()) - P.v.begin());
-  const double v_max = P.v[imax], v_min = *std::min_element(P.v.begin(), P.v.end());
-  out.A0 = v_max;
-  // Fewer than 3 distinct abscissae cannot determine three parameters: no fit attempted.
-  double h_min = std::numeric_limits<double>::infinity();
-  std::size_t distinct = 1;
+  if (n == 0) return d;
+  d.r_min = P.r.front();
+  d.r_max = P.r.back();
+  d.range = d.r_max - d.r_min;
+  d.imax = static_cast<std::size_t>(std::max_element(P.v.begin(), P.v.end()) - P.v.begin());
+  d.v_max = P.v[d.imax];
+  d.v_min = *std::min_element(P.v.begin(), P.v.end());
+  d.distinct = 1;
   for (std::size_t i = 1; i < n; ++i) {
     const double h = P.r[i] - P.r[i - 1];
     if (h > 0.0) {
-      h_min = std::min(h_min, h);
-      ++distinct;
+      d.h_min = std::min(d.h_min, h);
+      ++d.distinct;
     }
   }
-  if (distinct < 3 || !(range > 0.0)) return out;
-  P.L = range;
+  if (d.fittable()) P.L = d.range;
+  return d;
+}
 
-  // First guess from the data.
-  const double A0g = std::clamp(v_max, 1e-3, 1.5);
-  double Rcg = falling_crossing(P.r, P.v, imax, 0.5 * A0g);
-  if (!std::isfinite(Rcg)) Rcg = 0.5 * (r_min + r_max);
-  const double r75 = falling_crossing(P.r, P.v, imax, 0.75 * A0g);
-  const double r25 = falling_crossing(P.r, P.v, imax, 0.25 * A0g);
+// Where the iteration starts, and the bounds it keeps ln delta in.
+struct Start {
+  Vec3 q;                // first guess of (R_c / L, ln delta, A0)
+  Vec3 typ;              // step scales
+  double ln_lo, ln_hi;   // bounds on ln delta
+};
+
+// First guess from the data.
+Start first_guess(const Points& d) {
+  const Problem& P = d.P;
+  const double A0g = std::clamp(d.v_max, 1e-3, 1.5);
+  double Rcg = falling_crossing(P.r, P.v, d.imax, 0.5 * A0g);
+  if (!std::isfinite(Rcg)) Rcg = 0.5 * (d.r_min + d.r_max);
+  const double r75 = falling_crossing(P.r, P.v, d.imax, 0.75 * A0g);
+  const double r25 = falling_crossing(P.r, P.v, d.imax, 0.25 * A0g);
   double dg = (r25 - r75) / kWidth2575;
-  if (!(std::isfinite(dg) && dg > 0.0)) dg = 0.1 * range;
-  const double ln_lo = std::log(range) - 50.0, ln_hi = std::log(range) + 10.0;
+  if (!(std::isfinite(dg) && dg > 0.0)) dg = 0.1 * d.range;
+  Start s;
+  s.ln_lo = std::log(d.range) - 50.0;
+  s.ln_hi = std::log(d.range) + 10.0;
+  s.q = Vec3(Rcg / P.L, std::clamp(std::log(dg), s.ln_lo, s.ln_hi), A0g);
+  s.typ = Vec3(1.0 + std::abs(s.q[0]), 1.0, std::max(std::abs(d.v_max), 1e-300));  // step scales
+  return s;
+}
 
-  Vec3 q(Rcg / P.L, std::clamp(std::log(dg), ln_lo, ln_hi), A0g);
-  const Vec3 typ(1.0 + std::abs(q[0]), 1.0, std::max(std::abs(v_max), 1e-300));  // step scales
+struct Iteration {
+  Vec3 q;  // the last accepted parameters
+  bool converged = false;
+  int iterations = 0;
+};
 
+// Levenberg-Marquardt from s.q, ln delta kept within [s.ln_lo, s.ln_hi].
+Iteration levenberg_marquardt(const Problem& P, const Start& s) {
+  Vec3 q = s.q;
   Eigen::VectorXd res, res_new;
   Eigen::MatrixX3d J;
   P.eval(q, res, &J);
@@ -141,7 +163,7 @@ ErfFit fit_erf_band(const std::vector<double>& r_in, const std::vector<double>& 
   double nu = 2.0;
   bool converged = false;
   int it = 0;
-  const double n_d = static_cast<double>(n);
+  const double n_d = static_cast<double>(P.r.size());
   while (it < kMaxIterations) {
     if (!std::isfinite(cost) || !g.allFinite()) break;
     if (cost <= 0.5 * n_d * kExactRms * kExactRms || g.cwiseAbs().maxCoeff() <= kGradTol * n_d) {
@@ -157,10 +179,10 @@ ErfFit fit_erf_band(const std::vector<double>& r_in, const std::vector<double>& 
     if (!h.allFinite()) break;
     if (std::abs(h[1]) > kMaxLogStep) h *= kMaxLogStep / std::abs(h[1]);
     Vec3 q_new = q + h;
-    q_new[1] = std::clamp(q_new[1], ln_lo, ln_hi);
+    q_new[1] = std::clamp(q_new[1], s.ln_lo, s.ln_hi);
     h = q_new - q;
     bool small = true;
-    for (int k = 0; k < 3; ++k) small = small && std::abs(h[k]) <= kStepTol * std::max(std::abs(q[k]), typ[k]);
+    for (int k = 0; k < 3; ++k) small = small && std::abs(h[k]) <= kStepTol * std::max(std::abs(q[k]), s.typ[k]);
     P.eval(q_new, res_new, nullptr);
     const double cost_new = 0.5 * res_new.squaredNorm();
     const double pred = -(g.dot(h) + 0.5 * h.dot(JtJ * h));
@@ -183,29 +205,59 @@ ErfFit fit_erf_band(const std::vector<double>& r_in, const std::vector<double>& 
     }
     if (lambda > 1e30) break;
   }
+  return {q, converged, it};
+}
 
+// Condition number of J^T J in the unit-free parameters (R_c/L, delta/L, A0); infinite if the
+// eigenvalues fail or the matrix is singular.
+double condition_number(Eigen::MatrixX3d Jn, double L, double delta) {
+  Jn.col(1) *= L / delta;  // d/d(delta/L) = (L/delta) d/d ln delta
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(Jn.transpose() * Jn, Eigen::EigenvaluesOnly);
+  const Vec3 ev = es.eigenvalues();
+  if (es.info() == Eigen::Success && ev[0] > 0.0) return ev[2] / ev[0];
+  return std::numeric_limits<double>::infinity();
+}
+
+// The fitted values at the end of the iteration, the residual rms, ok and the ill-conditioning flags.
+ErfFit assess(const Points& d, const Iteration& fit) {
+  const Problem& P = d.P;
+  const Vec3& q = fit.q;
+  const std::size_t n = P.r.size();
+  ErfFit out;
   out.R_c = q[0] * P.L;
   out.delta = P.delta(q);
   out.A0 = q[2];
-  out.iterations = it;
+  out.iterations = fit.iterations;
+  Eigen::VectorXd res;
+  Eigen::MatrixX3d J;
   P.eval(q, res, &J);
-  out.rms = std::sqrt(res.squaredNorm() / n_d);
+  out.rms = std::sqrt(res.squaredNorm() / static_cast<double>(n));
   const bool finite = finite3(out.R_c, out.delta, out.A0) && std::isfinite(out.rms) && J.allFinite();
-  out.ok = converged && finite;
-
-  // Condition number of J^T J in the unit-free parameters (R_c/L, delta/L, A0).
-  double cond = std::numeric_limits<double>::infinity();
-  if (finite) {
-    Eigen::MatrixX3d Jn = J;
-    Jn.col(1) *= P.L / out.delta;  // d/d(delta/L) = (L/delta) d/d ln delta
-    const Eigen::SelfAdjointEigenSolver<Mat3> es(Jn.transpose() * Jn, Eigen::EigenvaluesOnly);
-    const Vec3 ev = es.eigenvalues();
-    if (es.info() == Eigen::Success && ev[0] > 0.0) cond = ev[2] / ev[0];
-  }
-  out.ill_conditioned = dropped || !finite || n < 5 || v_max <= 0.1 || v_min >= 0.5 * v_max ||
-                        out.R_c < r_min || out.R_c > r_max || out.delta > range ||
-                        out.delta < 1e-3 * h_min || !(cond <= kCondMax);
+  out.ok = fit.converged && finite;
+  const double cond = finite ? condition_number(J, P.L, out.delta) : std::numeric_limits<double>::infinity();
+  out.ill_conditioned = d.dropped || !finite || n < 5 || d.v_max <= 0.1 || d.v_min >= 0.5 * d.v_max ||
+                        out.R_c < d.r_min || out.R_c > d.r_max || out.delta > d.range ||
+                        out.delta < 1e-3 * d.h_min || !(cond <= kCondMax);
   return out;
+}
+
+}  // namespace
+
+// Degenerate inputs: sizes differ, no finite point, or fewer than 3 distinct r: no fit, R_c =
+// delta = rms = NaN, A0 = max v (NaN if none), ok = false, ill_conditioned = true. Otherwise the
+// returned values are finite; with no band in the data (e.g. all zero) R_c and delta stay near
+// the fallback guess (mid-range, a tenth of the range) or drift outside the range, and the fit
+// is flagged. The condition number is that of J^T J in the unit-free (R_c/L, delta/L, A0).
+ErfFit fit_erf_band(const std::vector<double>& r_in, const std::vector<double>& v_in) {
+  ErfFit out;
+  out.R_c = out.delta = out.A0 = out.rms = kNaN;
+  out.ill_conditioned = true;
+  if (r_in.size() != v_in.size()) return out;
+  const Points d = finite_sorted_points(r_in, v_in);
+  out.A0 = d.v_max;  // NaN if no finite point
+  // Fewer than 3 distinct abscissae cannot determine three parameters: no fit attempted.
+  if (!d.fittable()) return out;
+  return assess(d, levenberg_marquardt(d.P, first_guess(d)));
 }
 
 double crossing_height(const std::vector<double>& z, const std::vector<double>& v, double level) {
