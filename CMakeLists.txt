@@ -44,6 +44,9 @@ configure_file(include/ngf/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ngf/vers
 add_library(ngf_core STATIC
   src/physics/rheology.cpp
   src/mesh/grid.cpp
+  src/discretization/face_grid.cpp
+  src/discretization/operators.cpp
+  src/discretization/interpolation.cpp
   src/model/antiplane_model.cpp
   src/model/antiplane_model_2d.cpp
   src/solvers/sundials_common.cpp

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Layering check: each layer includes only itself and the layers before it.
 
-Order: physics -> mesh -> model -> solvers -> config -> scenes -> io -> sim -> app
+Order: physics -> mesh -> discretization -> model -> solvers -> config -> scenes -> io -> sim -> app
 (ngf/errors.hpp and ngf/version.hpp are shared by all). Run from the source tree; exits 1 and
 lists the offending includes if any.
 """
@@ -9,7 +9,7 @@ import pathlib
 import re
 import sys
 
-ORDER = ["physics", "mesh", "model", "solvers", "config", "scenes", "io", "sim", "app"]
+ORDER = ["physics", "mesh", "discretization", "model", "solvers", "config", "scenes", "io", "sim", "app"]
 BASE = {"errors.hpp", "version.hpp"}
 root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ".")
 bad = []

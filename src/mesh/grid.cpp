@@ -57,6 +57,13 @@ Axis::Axis(const AxisSpec& spec) {
                                  max_width() / min_width()));
 }
 
+Axis Axis::unit_depth() {
+  Axis a;
+  a.faces_ = {0.0, 1.0};
+  a.centres_ = {0.5};
+  return a;
+}
+
 double Axis::min_width() const {
   double w = width(0);
   for (int i = 1; i < n(); ++i) w = std::min(w, width(i));

@@ -28,6 +28,8 @@ struct AxisSpec {
 class Axis {
  public:
   explicit Axis(const AxisSpec& spec);
+  // One cell [0, 1]: the unit depth of a 1D grid (a row of cells with no faces along y).
+  static Axis unit_depth();
   int n() const { return static_cast<int>(centres_.size()); }
   double lo() const { return faces_.front(); }
   double hi() const { return faces_.back(); }
@@ -38,6 +40,7 @@ class Axis {
   double max_width() const;
 
  private:
+  Axis() = default;
   std::vector<double> faces_, centres_;
 };
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ngf/config/case.hpp"
+#include "ngf/discretization/interpolation.hpp"
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/solvers/ida_driver.hpp"
@@ -46,14 +47,5 @@ struct Diagnostics {
   double max_g = 0;
 };
 Diagnostics diagnose(const SceneSetup& scene, const AntiPlaneModel& model, const std::vector<double>& y);
-
-// Linear interpolation of a cell-centred field at x; beyond the first and last centres the
-// value is held, or extrapolated linearly when `extrapolate` is set.
-double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x,
-                   bool extrapolate = false);
-// Bilinear interpolation of a cell field on a tensor grid (index i + nx j, xc and yc the centres)
-// at (x, y); outside the centres the value is extrapolated linearly when `extrapolate`, else held.
-double bilinear(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
-                double x, double y, bool extrapolate = false);
 
 }  // namespace ngf

@@ -1,0 +1,18 @@
+// Interpolation of cell-centred fields on structured grids: along one axis and bilinearly on a
+// tensor grid, held or extrapolated linearly beyond the outermost centres.
+#pragma once
+#include <vector>
+
+namespace ngf {
+
+// Linear interpolation of a cell-centred field at x; beyond the first and last centres the
+// value is held, or extrapolated linearly when `extrapolate` is set.
+double interpolate(const std::vector<double>& centres, const std::vector<double>& f, double x,
+                   bool extrapolate = false);
+// Bilinear interpolation of a cell field on a tensor grid (index i + nx j, xc and yc the centres)
+// at (x, y); outside the centres the value is extrapolated linearly when `extrapolate`, else held.
+// With one row of cells (yc of size 1) it is `interpolate` along x.
+double bilinear(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
+                double x, double y, bool extrapolate = false);
+
+}  // namespace ngf

@@ -1,0 +1,42 @@
+// The finite-volume operators of the anti-plane model on a FaceGrid (docs/model.md): the
+// harmonic face average of P/g, the one-sided wall coefficient and the Laplacian of the fluidity
+// over g, with their derivatives with respect to ln g.
+#pragma once
+#include <array>
+#include <vector>
+
+#include "ngf/discretization/boundary.hpp"
+#include "ngf/discretization/face_grid.hpp"
+
+namespace ngf {
+
+// A face coefficient and its derivatives with respect to ln g of the cells L and R.
+struct FaceCoefficient {
+  double c = 0, dcL = 0, dcR = 0;
+};
+
+// G / (tL + tR) with t = d g/P on each side: the harmonic face average of P/g, exact for a
+// piecewise-constant coefficient and right across still zones where g is tiny (dt/d ln g = t).
+inline FaceCoefficient harmonic_coefficient(double G, double tL, double tR) {
+  const double S = tL + tR, c = G / S;
+  return {c, -c * tL / S, -c * tR / S};
+}
+
+// G P / (g d) of a wall face, d the distance of the cell centre from the wall (the one-sided
+// difference); its derivative with respect to ln g is minus itself.
+inline double wall_coefficient(double G, double P, double g, double d) { return G * P / (g * d); }
+
+// lap(g)/g at the centre of cell c, and its derivatives with respect to ln g of c and of the
+// neighbour across each face slot (W, E, S, N). Boundary faces hold zero flux or a prescribed g
+// (gbc indexed by Face::bnd).
+struct LaplacianRow {
+  double value = 0, d_self = 0;
+  std::array<double, 4> d_nb{};
+};
+LaplacianRow laplacian_over_g(const FaceGrid& grid, const std::vector<FluidityBC>& gbc, const double* g, int c);
+
+// The diagonal coefficient of that Laplacian, sum_f ag_f / (h_f V): the size of the terms that
+// cancel in the row, which the row's tolerance must be measured against.
+double laplacian_diagonal(const FaceGrid& grid, const std::vector<FluidityBC>& gbc, int c);
+
+}  // namespace ngf
