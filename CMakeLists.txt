@@ -48,7 +48,6 @@ add_library(ngf_core STATIC
   src/discretization/operators.cpp
   src/discretization/interpolation.cpp
   src/model/antiplane_model.cpp
-  src/model/antiplane_model_2d.cpp
   src/solvers/sundials_common.cpp
   src/solvers/ida_driver.cpp
   src/solvers/kinsol_driver.cpp

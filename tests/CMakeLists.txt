@@ -1,10 +1,16 @@
-# One helper registers a test executable with its CTest label.
+# One helper registers a test executable with its CTest label; every test links the support
+# library (tests/support: the finite-difference Jacobian check, manufactured solutions).
 include(GoogleTest)
 find_package(GTest REQUIRED)
 
+add_library(ngf_test_support STATIC support/jacobian_check.cpp support/mms.cpp)
+target_include_directories(ngf_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ngf_test_support PUBLIC ngf_core GTest::gtest)
+target_compile_options(ngf_test_support PRIVATE -Wall -Wextra)
+
 function(ngf_test name label)
   add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE ngf_core GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ngf_test_support ngf_core GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
@@ -25,7 +31,7 @@ add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_
 set_tests_properties(layering PROPERTIES LABELS unit)
 ngf_test(test_band_fit unit)
 ngf_test(test_xdmf unit)
-ngf_test(test_model_2d convergence)
+ngf_test(test_model unit)
 ngf_test(test_split_bottom unit)
 ngf_test(test_check check)
 ngf_test(test_grid unit)

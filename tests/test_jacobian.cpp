@@ -1,74 +1,46 @@
-// The analytic Jacobian of the anti-plane model against central finite differences, for every
-// scene, boundary condition and both forms, at perturbed (non-steady) states.
+// The analytic Jacobian of the anti-plane model against central finite differences
+// (tests/support/jacobian_check.hpp), at perturbed (non-steady) states, for both forms and cj = 0
+// and cj != 0:
+//  - 1D: every scene and boundary condition of the shipped cases, and on specs built directly
+//    the conditions and terms no shipped scene combines (traction and free walls in both
+//    geometries, prescribed g, an active pressure floor, source terms); the band (3, 3) holds.
+//  - 2D: 5 x 4 grids stretched in both directions (Cluster::interior about a point in x,
+//    Cluster::low in y): velocity conditions of different values on all four sides; the
+//    split-bottom set-up (free top, ramped bottom); planar traction; axisymmetric traction on a
+//    y face; prescribed g on some faces; an active pressure floor; body_force and g_source; the
+//    reduced form with mu on both sides of mu_s. The sparsity pattern is well formed and holds
+//    the Jacobian, and it is exactly the 5-point stencil of 2x2 blocks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
-#include <map>
+#include <functional>
+#include <memory>
 #include <random>
+#include <set>
+#include <string>
+#include <utility>
 
 #include "ngf/config/case.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/scenes/scene.hpp"
+#include "support/jacobian_check.hpp"
 
 using namespace ngf;
+using ngf::test::jacobian_error;
 
 namespace {
 
-class DenseSink final : public JacobianSink {
- public:
-  explicit DenseSink(long n) : n_(n), a_(n * n, 0.0) {}
-  void add(long r, long c, double v) override { a_[r * n_ + c] += v; }
-  double operator()(long r, long c) const { return a_[r * n_ + c]; }
+using VB = VelocityBC;
+using FB = FluidityBC;
 
- private:
-  long n_;
-  std::vector<double> a_;
-};
+// =============================================================================================
+// 1D
+// =============================================================================================
 
-// Max relative error of the analytic Jacobian against central differences.
-double jacobian_error(const AntiPlaneModel& m, std::vector<double> y, double cj) {
-  const long N = m.size();
-  std::vector<double> yp(N, 0.0);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1, 1);
-  for (auto& v : yp) v = 0.1 * u(rng);
-  DenseSink J(N);
-  m.jacobian(0.0, cj, y.data(), yp.data(), J);
-  std::vector<double> Fp(N), Fm(N), ypp(N), ypm(N);
-  double worst = 0.0;
-  std::vector<double> s(N);
-  m.unknown_scales(s.data());
-  for (long k = 0; k < N; ++k) {
-    const double h = 1e-6 * s[k];
-    const double y0 = y[k];
-    // d/dy + cj d/dyp: perturb y and yp together (yp by cj h)
-    y[k] = y0 + h;
-    ypp = yp;
-    ypp[k] += cj * h;
-    m.residual(0.0, y.data(), ypp.data(), Fp.data());
-    y[k] = y0 - h;
-    ypm = yp;
-    ypm[k] -= cj * h;
-    m.residual(0.0, y.data(), ypm.data(), Fm.data());
-    y[k] = y0;
-    double colmax = 0.0;
-    for (long r = 0; r < N; ++r) colmax = std::max(colmax, std::abs((Fp[r] - Fm[r]) / (2 * h)));
-    for (long r = 0; r < N; ++r) {
-      const double fd = (Fp[r] - Fm[r]) / (2 * h);
-      // allowance for round-off in the difference quotient
-      const double roundoff = 1e-14 * (std::abs(Fp[r]) + std::abs(Fm[r])) / h;
-      const double err = std::abs(fd - J(r, k)) / (std::abs(fd) + 1e-6 * colmax + roundoff + 1e-300);
-      EXPECT_LT(err, 1e-4) << "row " << r << " col " << k << " fd " << fd << " analytic " << J(r, k);
-      worst = std::max(worst, err);
-      if (std::abs(r - k) > 3) {
-        EXPECT_EQ(J(r, k), 0.0) << "entry outside the band at " << r << "," << k;
-      }
-    }
-  }
-  return worst;
-}
-
-AntiPlaneModel model_for(std::string toml, std::vector<double>& y) {
+// A 1D model of a shipped scene at a perturbed, non-uniform state y (a model cannot be copied:
+// it is built in place).
+std::unique_ptr<AntiPlaneModel> model_for(std::string toml, std::vector<double>& y) {
   Case c = Case::from_string(toml + "[initial]\nkind = 'uniform'\ng = 0.05\n", "jac");
   SceneSetup s = build_scene(c);
   y = s.y0;
@@ -76,8 +48,8 @@ AntiPlaneModel model_for(std::string toml, std::vector<double>& y) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
   for (std::size_t k = 1; k < y.size(); k += 2) y[k] += 0.5 * u(rng);
-  AntiPlaneModel m(s.spec);
-  m.solve_momentum(y.data());
+  auto m = std::make_unique<AntiPlaneModel>(s.spec);
+  m->solve_momentum(y.data());
   for (std::size_t k = 0; k < y.size(); k += 2) y[k] *= 1.0 + 0.02 * std::sin(0.7 * k) + 0.01 * u(rng);
   return m;
 }
@@ -93,10 +65,12 @@ class JacobianTest : public ::testing::TestWithParam<JacCase> {};
 
 TEST_P(JacobianTest, MatchesFiniteDifferences) {
   std::vector<double> y;
-  const AntiPlaneModel m = model_for(GetParam().toml, y);
+  const auto m = model_for(GetParam().toml, y);
+  ASSERT_TRUE(m->one_dimensional());
+  ASSERT_EQ(m->lower_bandwidth(), 3);
   for (double cj : {0.0, 3.7}) {
-    if (!m.is_transient() && cj != 0.0) continue;
-    const double e = jacobian_error(m, y, cj);
+    if (!m->is_transient() && cj != 0.0) continue;
+    const double e = jacobian_error(*m, y, cj);
     EXPECT_LT(e, 1e-4) << GetParam().name << " cj = " << cj;
   }
 }
@@ -122,14 +96,14 @@ INSTANTIATE_TEST_SUITE_P(
 // a momentum source.
 namespace {
 
-AntiPlaneModel direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, FluidityBC glo, FluidityBC ghi, Form form,
-                            bool floor_active, bool sources, std::vector<double>& y) {
-  AntiPlaneSpec s;
+std::unique_ptr<AntiPlaneModel> direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, FluidityBC glo, FluidityBC ghi,
+                                             Form form, bool floor_active, bool sources, std::vector<double>& y) {
+  ModelSpec s;
   s.geometry = geo;
   s.form = form;
   const int n = 7;
-  s.axis = {geo == Geometry::axisymmetric ? 0.02 : 0.0, geo == Geometry::axisymmetric ? 0.05 : 0.03, n, Cluster::both, 1.5};
-  const Axis ax(s.axis);
+  s.x_axis = {geo == Geometry::axisymmetric ? 0.02 : 0.0, geo == Geometry::axisymmetric ? 0.05 : 0.03, n, Cluster::both, 1.5};
+  const Axis ax(s.x_axis);
   for (int i = 0; i < n; ++i) s.P.push_back(20.0 + 400.0 * (ax.hi() - ax.centres()[i]));
   s.P_min = floor_active ? 25.0 : 0.0;  // above P in the top cells when active
   if (sources) {
@@ -138,26 +112,22 @@ AntiPlaneModel direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, Fluidity
       s.g_source.push_back(1e-3 * (1.0 + 0.5 * std::cos(i)));
     }
   }
-  s.w_lo = lo;
-  s.w_hi = hi;
-  s.g_lo = glo;
-  s.g_hi = ghi;
+  s.w_bc.x_lo = {lo};
+  s.w_bc.x_hi = {hi};
+  s.g_bc.x_lo = {glo};
+  s.g_bc.x_hi = {ghi};
   s.w_scale = 1e-3;
-  AntiPlaneModel m(s);
+  auto m = std::make_unique<AntiPlaneModel>(s);
   y.assign(2 * n, 0.0);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < n; ++i) y[AntiPlaneModel::iu(i)] = std::log(0.05) + 0.4 * u(rng);
-  m.solve_momentum(y.data());
+  m->solve_momentum(y.data());
   for (int i = 0; i < n; ++i) y[AntiPlaneModel::iw(i)] *= 1.0 + 0.02 * u(rng);
   return m;
 }
 
-}  // namespace
-
 TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
-  using VB = VelocityBC;
-  using FB = FluidityBC;
   struct C {
     const char* name;
     Geometry geo;
@@ -179,7 +149,243 @@ TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
   for (const C& c : cases) {
     SCOPED_TRACE(c.name);
     std::vector<double> y;
-    const AntiPlaneModel m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, y);
-    for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(m, y, cj), 1e-4) << c.name << " cj = " << cj;
+    const auto m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, y);
+    for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(*m, y, cj), 1e-4) << c.name << " cj = " << cj;
   }
 }
+
+}  // namespace
+
+// =============================================================================================
+// 2D
+// =============================================================================================
+
+namespace {
+
+struct JacCase2D {
+  std::string name;
+  Geometry geometry = Geometry::axisymmetric;
+  Form form = Form::dynamic;
+  bool floor = false;    // P_min above P in the top cells
+  bool sources = false;  // body_force and g_source
+  bool expect_crossing = false;  // mu on both sides of mu_s at the test state (asserted)
+  std::function<void(ModelSpec&)> bcs;  // boundary conditions on top of the defaults
+};
+
+// 5 x 4 cells, stretched in both directions; P varies in both directions.
+ModelSpec jac_spec(const JacCase2D& jc) {
+  ModelSpec s;
+  const bool axi = jc.geometry == Geometry::axisymmetric;
+  s.geometry = jc.geometry;
+  s.form = jc.form;
+  s.x_axis = axi ? AxisSpec{0.01, 0.07, 5, Cluster::interior, 2.0, 0.045} : AxisSpec{0.0, 0.04, 5, Cluster::interior, 2.0, 0.015};
+  s.y_axis = AxisSpec{0.0, axi ? 0.03 : 0.02, 4, Cluster::low, 1.5, 0.0};
+  const Axis ax(s.x_axis), ay(*s.y_axis);
+  const int nx = ax.n(), ny = ay.n();
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double sx = (ax.centres()[i] - ax.lo()) / (ax.hi() - ax.lo());
+      const double ty = (ay.centres()[j] - ay.lo()) / (ay.hi() - ay.lo());
+      s.P.push_back(4.0 + 30.0 * (1.0 - ty) + 5.0 * sx);
+    }
+  s.P_min = jc.floor ? 12.0 : 0.0;
+  if (jc.sources) {
+    for (int c = 0; c < nx * ny; ++c) {
+      s.body_force.push_back((axi ? 2e-3 : 3.0) * (1.0 + 0.5 * std::sin(c)));
+      s.g_source.push_back(1e-2 * (1.0 + 0.5 * std::cos(c)));
+    }
+  }
+  s.w_scale = axi ? 0.02 : 1e-3;
+  s.w_bc.x_lo.assign(ny, {VB::velocity, s.w_scale});
+  s.w_bc.x_hi.assign(ny, {VB::velocity, 0.0});
+  s.w_bc.y_lo.assign(nx, {VB::velocity, 0.0});
+  s.w_bc.y_hi.assign(nx, {VB::velocity, 0.0});
+  s.g_bc.x_lo.assign(ny, {});
+  s.g_bc.x_hi.assign(ny, {});
+  s.g_bc.y_lo.assign(nx, {});
+  s.g_bc.y_hi.assign(nx, {});
+  if (jc.bcs) jc.bcs(s);
+  return s;
+}
+
+// A perturbed, non-steady state: a smooth shear band plus noise in w, noisy ln g.
+std::vector<double> jac_state(const AntiPlaneModel& m) {
+  const auto& sp = m.spec();
+  const bool axi = sp.geometry == Geometry::axisymmetric;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<double> y(m.size());
+  const double g0 = axi ? 0.5 : 0.7;
+  const Axis& ax = m.x_axis();
+  const Axis& ay = m.y_axis();
+  for (int j = 0; j < m.ny(); ++j)
+    for (int i = 0; i < m.nx(); ++i) {
+      const int c = m.cell(i, j);
+      const double sx = (ax.centres()[i] - ax.lo()) / (ax.hi() - ax.lo());
+      const double ty = (ay.centres()[j] - ay.lo()) / (ay.hi() - ay.lo());
+      y[AntiPlaneModel::iw(c)] = sp.w_scale * (0.5 * std::erfc(3.0 * (sx - 0.5)) * (1.0 - 0.3 * ty) + 0.2 * u(rng));
+      y[AntiPlaneModel::iu(c)] = std::log(g0) + 0.5 * u(rng);
+    }
+  return y;
+}
+
+std::ostream& operator<<(std::ostream& os, const JacCase2D& c) { return os << c.name; }
+
+JacCase2D named(std::string name) {
+  JacCase2D c;
+  c.name = std::move(name);
+  return c;
+}
+
+std::vector<JacCase2D> jac_cases() {
+  std::vector<JacCase2D> v;
+  const double w0 = 0.02;  // axisymmetric drive (rad/s)
+  auto split_bottom = [w0](ModelSpec& s) {
+    const int nx = static_cast<int>(s.w_bc.y_lo.size());
+    s.w_bc.x_lo.assign(s.w_bc.x_lo.size(), {VB::velocity, w0});
+    s.w_bc.x_hi.assign(s.w_bc.x_hi.size(), {VB::velocity, 0.0});
+    s.w_bc.y_hi.assign(nx, {VB::free, 0.0});
+    const double ramp[5] = {1.0, 1.0, 0.6, 0.1, 0.0};
+    for (int i = 0; i < nx; ++i) s.w_bc.y_lo[i] = {VB::velocity, w0 * ramp[std::min(i, 4)]};
+  };
+  {
+    JacCase2D c = named("axi_velocity_four_sides");
+    c.bcs = [w0](ModelSpec& s) {
+      for (std::size_t j = 0; j < s.w_bc.x_lo.size(); ++j) s.w_bc.x_lo[j] = {VB::velocity, w0 * (1.0 + 0.05 * j)};
+      for (std::size_t j = 0; j < s.w_bc.x_hi.size(); ++j) s.w_bc.x_hi[j] = {VB::velocity, -0.2 * w0 + 0.01 * w0 * j};
+      for (std::size_t i = 0; i < s.w_bc.y_lo.size(); ++i) s.w_bc.y_lo[i] = {VB::velocity, w0 * (0.5 - 0.1 * i)};
+      for (std::size_t i = 0; i < s.w_bc.y_hi.size(); ++i) s.w_bc.y_hi[i] = {VB::velocity, 0.7 * w0 + 0.02 * w0 * i};
+    };
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("axi_split_bottom");
+    c.bcs = split_bottom;
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("planar_traction_xlo");
+    c.geometry = Geometry::planar;
+    c.bcs = [](ModelSpec& s) {
+      for (std::size_t j = 0; j < s.w_bc.x_lo.size(); ++j) s.w_bc.x_lo[j] = {VB::traction, -2.0 - 0.3 * j};
+      s.w_bc.y_lo.assign(s.w_bc.y_lo.size(), {VB::velocity, 1e-3});
+      s.w_bc.y_hi.assign(s.w_bc.y_hi.size(), {VB::free, 0.0});
+    };
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("axi_traction_top_g_dirichlet");
+    c.bcs = [split_bottom](ModelSpec& s) {
+      split_bottom(s);
+      for (std::size_t i = 0; i < s.w_bc.y_hi.size(); ++i) s.w_bc.y_hi[i] = {VB::traction, 0.5 + 0.1 * i};
+      for (std::size_t i = 0; i < s.g_bc.y_lo.size(); ++i) s.g_bc.y_lo[i] = {FB::dirichlet, 0.2 + 0.1 * i};
+      for (std::size_t j = 0; j < s.g_bc.x_hi.size(); ++j) s.g_bc.x_hi[j] = {FB::dirichlet, 0.05 * (1.0 + j)};
+      s.g_bc.y_hi[2] = {FB::dirichlet, 1.0};
+    };
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("axi_split_bottom_floor_sources");
+    c.floor = true;
+    c.sources = true;
+    c.bcs = split_bottom;
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("planar_floor_sources_g_dirichlet");
+    c.geometry = Geometry::planar;
+    c.floor = true;
+    c.sources = true;
+    c.bcs = [](ModelSpec& s) {
+      for (std::size_t j = 0; j < s.g_bc.x_lo.size(); ++j) s.g_bc.x_lo[j] = {FB::dirichlet, 0.3 + 0.2 * j};
+      s.g_bc.y_hi[1] = {FB::dirichlet, 0.0};  // g = 0 on one face (rough wall)
+    };
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("axi_reduced_split_bottom_floor_g_dirichlet");
+    c.form = Form::reduced;
+    c.floor = true;
+    c.expect_crossing = true;
+    c.bcs = [split_bottom](ModelSpec& s) {
+      split_bottom(s);
+      for (std::size_t j = 0; j < s.g_bc.x_hi.size(); ++j) s.g_bc.x_hi[j] = {FB::dirichlet, 0.1};
+    };
+    v.push_back(c);
+  }
+  {
+    JacCase2D c = named("planar_reduced_traction_sources");
+    c.geometry = Geometry::planar;
+    c.form = Form::reduced;
+    c.sources = true;
+    c.expect_crossing = true;
+    c.bcs = [](ModelSpec& s) {
+      for (std::size_t j = 0; j < s.w_bc.x_hi.size(); ++j) s.w_bc.x_hi[j] = {VB::traction, 1.5 + 0.2 * j};
+      s.w_bc.y_hi.assign(s.w_bc.y_hi.size(), {VB::free, 0.0});
+      s.g_bc.y_lo.assign(s.g_bc.y_lo.size(), {FB::dirichlet, 0.4});
+    };
+    v.push_back(c);
+  }
+  return v;
+}
+
+class Jacobian2D : public ::testing::TestWithParam<JacCase2D> {};
+
+TEST_P(Jacobian2D, MatchesFiniteDifferencesInsidePattern) {
+  const JacCase2D& jc = GetParam();
+  const AntiPlaneModel m(jac_spec(jc));
+  ASSERT_EQ(m.nx(), 5);
+  ASSERT_EQ(m.ny(), 4);
+  const std::vector<double> y = jac_state(m);
+  const Fields f = m.fields(y.data());
+  const double mu_s = m.spec().material.mu_s;
+  const double mu_min = *std::min_element(f.mu.begin(), f.mu.end());
+  const double mu_max = *std::max_element(f.mu.begin(), f.mu.end());
+  if (jc.expect_crossing) {
+    ASSERT_LT(mu_min, mu_s) << "test state must have mu below mu_s somewhere";
+    ASSERT_GT(mu_max, mu_s) << "test state must have mu above mu_s somewhere";
+    for (double mu : f.mu) ASSERT_GT(std::abs(mu - mu_s), 1e-4) << "too close to the kink for differences";
+  }
+  if (jc.floor) {
+    const auto& P = m.spec().P;
+    ASSERT_LT(*std::min_element(P.begin(), P.end()), m.spec().P_min) << "floor must be active somewhere";
+    ASSERT_GT(*std::max_element(P.begin(), P.end()), m.spec().P_min);
+  }
+  for (double cj : {0.0, 2.5}) {
+    SCOPED_TRACE("cj = " + std::to_string(cj));
+    EXPECT_LT(jacobian_error(m, y, cj), 1e-4) << jc.name << " cj = " << cj;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, Jacobian2D, ::testing::ValuesIn(jac_cases()),
+                         [](const ::testing::TestParamInfo<JacCase2D>& info) { return info.param.name; });
+
+// Stencil of the pattern: each row holds exactly the two unknowns of the cell and of each
+// neighbour that exists (5-point stencil of 2x2 blocks).
+TEST(Jacobian2DPattern, FivePointStencilOfBlocks) {
+  JacCase2D jc = named("pattern");
+  const AntiPlaneModel m(jac_spec(jc));
+  std::vector<long> rp, cols;
+  m.sparsity(rp, cols);
+  for (int j = 0; j < m.ny(); ++j)
+    for (int i = 0; i < m.nx(); ++i) {
+      const int c = m.cell(i, j);
+      std::set<long> want;
+      auto add_cell = [&](int ii, int jj) {
+        if (ii < 0 || jj < 0 || ii >= m.nx() || jj >= m.ny()) return;
+        want.insert(AntiPlaneModel::iw(m.cell(ii, jj)));
+        want.insert(AntiPlaneModel::iu(m.cell(ii, jj)));
+      };
+      add_cell(i, j);
+      add_cell(i - 1, j);
+      add_cell(i + 1, j);
+      add_cell(i, j - 1);
+      add_cell(i, j + 1);
+      for (long row : {AntiPlaneModel::iw(c), AntiPlaneModel::iu(c)}) {
+        const std::set<long> got(cols.begin() + rp[row], cols.begin() + rp[row + 1]);
+        EXPECT_EQ(got, want) << "row " << row;
+      }
+    }
+}
+
+}  // namespace

@@ -1,43 +1,37 @@
 // Method of manufactured solutions for the anti-plane NGF discretisation (AntiPlaneModel):
-// observed second-order convergence of BOTH fields, velocity w and fluidity g, in planar and
-// axisymmetric geometry, for the dynamic steady system and for the reduced one.
+// observed second-order convergence of BOTH fields, velocity w and fluidity g, in 1D (a row of
+// cells) and 2D, planar and axisymmetric, for the dynamic steady system and the reduced one.
+// Sources, spec and the measurement of a level come from tests/support/mms.hpp; equations of
+// docs/model.md section 2, metric m = 1 (planar) or r (axisymmetric).
 //
-// Manufactured fields, with s = (x - lo)/L in [0, 1], L = hi - lo (x = y planar, x = r axisym.):
+// 1D. With s = (x - lo)/L in [0, 1], L = hi - lo (x = y planar, x = r axisym.):
 //   w(x) = V (s + c sin(pi s))                       (planar: velocity; V > 0)
 //   w(x) = -V + V (s + c sin(pi s))                  (axisym.: angular velocity omega; V < 0, so
 //                                                     omega(R_i) = -V > 0 and omega(R_o) = 0)
 //          monotone because |c| pi < 1, so |dw/dx| > 0 has no kink
 //   g(x) = g0 (1 + a cos(k pi s + phi)) exp(e s)     (> 0: |a| < 1)
 //   P(x) = P0 (1 + p s)                              (P_min = 0: the floor is inactive)
-// Derivatives are written by hand (no finite differences for the sources).
-//
-// Equations (model.md section 2), metric m = 1 (planar) or r (axisym.), gdot = m |w'|,
-// mu = gdot/g, I = gdot sqrt(rho d^2 / P):
-//   momentum:  d/dx( a(x) (P/g) w' ) + f = 0,  a = 1 (planar) or r^3 (axisym., plain d/dr)
-//   dynamic:   0 = A^2 d^2 lap(g) - mu_s g + gdot - b I^alpha g + S
-//   reduced:   0 = A^2 d^2 lap(g) - (mu_s - mu) g + S                 mu <= mu_s
-//              0 = A^2 d^2 lap(g) - alpha (mu - mu_s)(g - g_loc) + S  mu >  mu_s
-//   lap(g) = g'' (planar) or g'' + g'/r (axisym.),
-//   g_loc = sqrt(P/(rho d^2)) (1/mu) ((mu - mu_s)/b)^(1/alpha).
-// f goes into spec.body_force (the discrete momentum row is [sum of face fluxes + f dx] / sum of
-// coefficients) and S into spec.g_source (the code subtracts S/g from the fluidity row, whose
-// steady part is -A^2 d^2 lap(g)/g + local terms, i.e. the equations above divided by -g).
-//
-// Boundary conditions: Dirichlet velocity with the exact wall values at both ends; for g either
-// the exact wall value (FluidityBC::dirichlet) or zero flux where g'(wall) = 0 (the cases use
-// both kinds, on both sides).
-//
-// Each case is solved on n = 40, 80, 160, 320 cells by kinsol_solve from the exact fields
-// sampled at the centres, slightly perturbed. Errors are max-norms over the cell centres,
-// relative to max |w_ex| and max g_ex. Asserted: convergence, observed order p > 1.8 for both
-// fields on the two finest pairs, finest errors < 1e-3 (so a solver landing on another state
-// fails), and, as a check of the sign conventions of the sources, that the residual of the
-// exact state falls with the grid.
-//
+// Dirichlet velocity with the exact wall values at both ends; for g either the exact wall value
+// or zero flux where g'(wall) = 0 (the cases use both kinds, on both sides). Each case is solved
+// on n = 40, 80, 160, 320 cells from the exact fields, slightly perturbed; asserted: convergence,
+// observed order p > 1.8 for both fields on the two finest pairs, finest errors < 1e-3 (so a
+// solver landing on another state fails), and, as a check of the sign conventions of the
+// sources, that the residual of the exact state falls with the grid.
 // The crossing cases have mu > mu_s in part of the domain and mu < mu_s in the rest. In the
 // reduced form the local term has a kink (a jump of d/dmu) at mu = mu_s; the kink sits at a
 // point where the fields are smooth and the local term is Lipschitz in mu, so it does not
 // limit the order here (see the printed tables).
+//
+// 2D. Smooth exact fields on [x0, x1] x [y0, y1], s = (x - x0)/Lx, t = (y - y0)/Ly:
+//   w = W0 + V (s + cw sin(pi s)) + U (t + ew sin(pi t)) + Lam s t     (|grad w| > 0)
+//   g = g0 (1 + a cos(kx pi s + px)) (1 + b cos(ky pi t + py)) (1 + e cos(pi s) cos(pi t))
+//   P = P0 (1 + p s) (1 + q (1 - t))
+// Dirichlet velocity on all four sides (exact value at each face centre); g Dirichlet (exact
+// face-centre value) on some sides, zero flux on the others, where the exact d g/dn = 0
+// (checked). Solved on 16x12 ... 128x96; asserted: convergence, observed order > 1.8 for both
+// fields on the finest pair, small finest errors, and a falling residual of the exact state.
+// Cases: axisymmetric dynamic, axisymmetric reduced with mu crossing mu_s, planar dynamic,
+// axisymmetric dynamic on a stretched grid (interior clustering in r, low in z).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -45,20 +39,25 @@
 #include <cstdio>
 #include <iostream>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "ngf/mesh/grid.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/physics/rheology.hpp"
-#include "ngf/solvers/kinsol_driver.hpp"
+#include "support/mms.hpp"
 
 using namespace ngf;
+using namespace ngf::test;
 
 namespace {
 
 constexpr double pi = std::numbers::pi;
+using FB = FluidityBC;
+
+// =============================================================================================
+// 1D
+// =============================================================================================
 
 // One manufactured problem.
 struct MmsCase {
@@ -79,17 +78,10 @@ std::ostream& operator<<(std::ostream& os, const MmsCase& c) { return os << c.na
 
 bool axi(const MmsCase& c) { return c.geometry == Geometry::axisymmetric; }
 
-// Exact fields and their derivatives with respect to x at one point.
-struct Exact {
-  double w, wx, wxx;
-  double g, gx, gxx;
-  double P, Px;
-};
-
-Exact exact(const MmsCase& c, double x) {
+MmsExact exact(const MmsCase& c, double x) {
   const double L = c.hi - c.lo;
   const double s = (x - c.lo) / L;
-  Exact E{};
+  MmsExact E;
   const double W0 = axi(c) ? -c.V : 0.0;  // axisym.: w(R_i) = -V > 0, w(R_o) = 0
   E.w = W0 + c.V * (s + c.c * std::sin(pi * s));
   E.wx = c.V / L * (1.0 + c.c * pi * std::cos(pi * s));
@@ -113,147 +105,21 @@ Material material(const MmsCase& c) {
   return m;
 }
 
-// Pointwise derived quantities of the exact fields.
-struct Derived {
-  double gdot, mu, I, lap, g_loc;
-};
-
-Derived derived(const MmsCase& c, const Material& m, double x, const Exact& E) {
-  Derived D{};
-  const double metric = axi(c) ? x : 1.0;
-  D.gdot = metric * std::abs(E.wx);
-  D.mu = D.gdot / E.g;
-  D.I = D.gdot * std::sqrt(m.rho * m.d * m.d / E.P);
-  D.lap = E.gxx + (axi(c) ? E.gx / x : 0.0);
-  // g_loc written out from model.md (independent of ngf::rheology)
-  D.g_loc = D.mu > m.mu_s ? std::sqrt(E.P / (m.rho * m.d * m.d)) / D.mu *
-                                std::pow((D.mu - m.mu_s) / m.b, 1.0 / m.alpha)
-                          : 0.0;
-  return D;
-}
-
-// Momentum source f = -d/dx( a (P/g) w' ).
-double momentum_source(const MmsCase& c, double x, const Exact& E) {
-  const double a = axi(c) ? x * x * x : 1.0;
-  const double ax = axi(c) ? 3.0 * x * x : 0.0;
-  const double K = E.P / E.g;
-  const double Kx = E.Px / E.g - E.P * E.gx / (E.g * E.g);
-  return -(ax * K * E.wx + a * Kx * E.wx + a * K * E.wxx);
-}
-
-// Fluidity source S (1/s) such that the exact fields satisfy the steady equation.
-double fluidity_source(const MmsCase& c, const Material& m, double x, const Exact& E) {
-  const Derived D = derived(c, m, x, E);
-  const double A2d2 = m.A * m.A * m.d * m.d;
-  if (c.form == Form::dynamic)
-    return -(A2d2 * D.lap - m.mu_s * E.g + D.gdot - m.b * std::pow(D.I, m.alpha) * E.g);
-  if (D.mu <= m.mu_s) return -(A2d2 * D.lap - (m.mu_s - D.mu) * E.g);
-  return -(A2d2 * D.lap - m.alpha * (D.mu - m.mu_s) * (E.g - D.g_loc));
-}
-
-AxisSpec axis_spec(const MmsCase& c, int n) {
-  AxisSpec a;
-  a.lo = c.lo;
-  a.hi = c.hi;
-  a.n = n;
+MmsProblem problem(const MmsCase& c, int n) {
+  MmsProblem p;
+  p.geometry = c.geometry;
+  p.form = c.form;
+  p.material = material(c);
+  p.x_axis = {c.lo, c.hi, n};
   if (c.stretched) {
-    a.cluster = Cluster::both;
-    a.beta = 2.0;
+    p.x_axis.cluster = Cluster::both;
+    p.x_axis.beta = 2.0;
   }
-  return a;
+  p.exact = [c](double x, double) { return exact(c, x); };
+  p.g_kind = {c.g_lo, c.g_hi, FB::zero_flux, FB::zero_flux};
+  p.V = c.V;
+  return p;
 }
-
-AntiPlaneSpec make_spec(const MmsCase& c, int n) {
-  AntiPlaneSpec spec;
-  spec.geometry = c.geometry;
-  spec.axis = axis_spec(c, n);
-  spec.material = material(c);
-  spec.form = c.form;
-  spec.P_min = 0.0;
-  spec.mu_eps = 1e-12;
-  spec.w_scale = std::abs(c.V);
-  const Axis axis(spec.axis);
-  for (double x : axis.centres()) {
-    const Exact E = exact(c, x);
-    spec.P.push_back(E.P);
-    spec.body_force.push_back(momentum_source(c, x, E));
-    spec.g_source.push_back(fluidity_source(c, spec.material, x, E));
-  }
-  const Exact Elo = exact(c, c.lo), Ehi = exact(c, c.hi);
-  spec.w_lo = {VelocityBC::velocity, Elo.w};
-  spec.w_hi = {VelocityBC::velocity, Ehi.w};
-  spec.g_lo = {c.g_lo, c.g_lo == FluidityBC::dirichlet ? Elo.g : 0.0};
-  spec.g_hi = {c.g_hi, c.g_hi == FluidityBC::dirichlet ? Ehi.g : 0.0};
-  return spec;
-}
-
-// Exact state at the centres; `perturb` adds w (1 + 0.001 sin) and ln g + 0.01 sin.
-std::vector<double> exact_state(const MmsCase& c, const AntiPlaneModel& model, bool perturb) {
-  const auto& xc = model.axis().centres();
-  std::vector<double> y(model.size());
-  for (int i = 0; i < model.n(); ++i) {
-    const Exact E = exact(c, xc[i]);
-    const double t = perturb ? std::sin(2.0 * pi * (xc[i] - c.lo) / (c.hi - c.lo) + 0.3) : 0.0;
-    y[AntiPlaneModel::iw(i)] = E.w * (1.0 + 0.001 * t);
-    y[AntiPlaneModel::iu(i)] = std::log(E.g) + 0.01 * t;
-  }
-  return y;
-}
-
-// Max-norms of the residual of the exact state over the momentum rows and over the fluidity
-// rows of the interior cells (the boundary cells of a cell-centred scheme carry an O(h) or O(1)
-// truncation error that does not spoil the global second order).
-struct ExactResidual {
-  double w = 0.0, g = 0.0;
-};
-
-ExactResidual exact_residual(const MmsCase& c, const AntiPlaneModel& model) {
-  const std::vector<double> y = exact_state(c, model, false);
-  std::vector<double> F(model.size());
-  EXPECT_EQ(model.residual(0.0, y.data(), nullptr, F.data()), 0);
-  ExactResidual r;
-  for (int i = 0; i < model.n(); ++i) {
-    r.w = std::max(r.w, std::abs(F[AntiPlaneModel::iw(i)]) / std::abs(c.V));
-    if (i > 0 && i + 1 < model.n()) r.g = std::max(r.g, std::abs(F[AntiPlaneModel::iu(i)]));
-  }
-  return r;
-}
-
-struct Level {
-  int n = 0;
-  double err_w = 0.0, err_g = 0.0;
-  double res_w = 0.0, res_g = 0.0;  // residual of the exact state
-  long newton = 0;
-  bool converged = false;
-};
-
-Level solve_level(const MmsCase& c, int n) {
-  const AntiPlaneModel model(make_spec(c, n));
-  Level L;
-  L.n = n;
-  const ExactResidual r = exact_residual(c, model);
-  L.res_w = r.w;
-  L.res_g = r.g;
-  KinsolOptions opt;
-  const KinsolResult res = kinsol_solve(model, exact_state(c, model, true), opt);
-  L.converged = res.converged;
-  L.newton = res.stats.newton_iters;
-  const Fields f = model.fields(res.y.data());
-  const auto& xc = model.axis().centres();
-  double wmax = 0.0, gmax = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const Exact E = exact(c, xc[i]);
-    wmax = std::max(wmax, std::abs(E.w));
-    gmax = std::max(gmax, E.g);
-    L.err_w = std::max(L.err_w, std::abs(f.w[i] - E.w));
-    L.err_g = std::max(L.err_g, std::abs(f.g[i] - E.g));
-  }
-  L.err_w /= wmax;
-  L.err_g /= gmax;
-  return L;
-}
-
-double order(double coarse, double fine) { return std::log2(coarse / fine); }
 
 // ---------------------------------------------------------------------------------------------
 // The cases. Parameters give g ~ 0.1 to 3 1/s, P ~ 30 to 75 Pa, A d ~ 1e-3 m against domains of
@@ -421,7 +287,7 @@ TEST_P(Mms, SecondOrderInBothFields) {
   for (int side = 0; side < 2; ++side) {
     const double x = side == 0 ? c.lo : c.hi;
     const FluidityBC::Kind kind = side == 0 ? c.g_lo : c.g_hi;
-    const Exact E = exact(c, x);
+    const MmsExact E = exact(c, x);
     if (kind == FluidityBC::zero_flux) {
       ASSERT_LT(std::abs(E.gx) * (c.hi - c.lo), 1e-12 * E.g) << "zero-flux wall with g' != 0";
     }
@@ -429,10 +295,10 @@ TEST_P(Mms, SecondOrderInBothFields) {
   double mu_min = 1e300, mu_max = 0.0, wx_min = 1e300;
   for (int j = 0; j <= 2000; ++j) {
     const double x = c.lo + (c.hi - c.lo) * j / 2000.0;
-    const Exact E = exact(c, x);
+    const MmsExact E = exact(c, x);
     ASSERT_GT(E.g, 0.0);
     ASSERT_GT(E.P, 0.0);
-    const Derived D = derived(c, m, x, E);
+    const MmsDerived D = mms_derived(c.geometry, m, x, E);
     mu_min = std::min(mu_min, D.mu);
     mu_max = std::max(mu_max, D.mu);
     wx_min = std::min(wx_min, std::abs(E.wx));
@@ -445,46 +311,34 @@ TEST_P(Mms, SecondOrderInBothFields) {
     ASSERT_GT(mu_min, m.mu_s + 0.01);
   }
 
-  std::vector<Level> levels;
-  for (int n : {40, 80, 160, 320}) levels.push_back(solve_level(c, n));
-
-  std::ostringstream table;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "MMS %s: mu in [%.3f, %.3f], mu_s = %.2f, alpha = %.2f\n",
-                c.name.c_str(), mu_min, mu_max, m.mu_s, m.alpha);
-  table << buf;
-  table << "     n   newton   err_w        p_w     err_g        p_g     res_w(exact) res_g(exact)\n";
-  for (std::size_t l = 0; l < levels.size(); ++l) {
-    const Level& L = levels[l];
-    if (l == 0) {
-      std::snprintf(buf, sizeof buf, "  %4d   %4ld     %.3e    -      %.3e    -       %.3e    %.3e\n",
-                    L.n, L.newton, L.err_w, L.err_g, L.res_w, L.res_g);
-    } else {
-      const Level& C = levels[l - 1];
-      std::snprintf(buf, sizeof buf, "  %4d   %4ld     %.3e  %5.2f    %.3e  %5.2f     %.3e    %.3e\n",
-                    L.n, L.newton, L.err_w, order(C.err_w, L.err_w), L.err_g, order(C.err_g, L.err_g),
-                    L.res_w, L.res_g);
-    }
-    table << buf;
+  std::vector<MmsLevel> levels;
+  for (int n : {40, 80, 160, 320}) {
+    levels.push_back(mms_level(problem(c, n)));
+    EXPECT_EQ(levels.back().ny, 1);
   }
-  std::cout << table.str() << std::flush;
+  char title[256];
+  std::snprintf(title, sizeof title, "MMS %s: mu in [%.3f, %.3f], mu_s = %.2f, alpha = %.2f", c.name.c_str(), mu_min,
+                mu_max, m.mu_s, m.alpha);
+  std::cout << mms_table(title, levels) << std::flush;
 
   const std::size_t last = levels.size() - 1;
-  RecordProperty("order_w", std::to_string(order(levels[last - 1].err_w, levels[last].err_w)));
-  RecordProperty("order_g", std::to_string(order(levels[last - 1].err_g, levels[last].err_g)));
+  auto p_w = [&](std::size_t l) { return mms_order(levels[l - 1], levels[l], levels[l - 1].err_w, levels[l].err_w); };
+  auto p_g = [&](std::size_t l) { return mms_order(levels[l - 1], levels[l], levels[l - 1].err_g, levels[l].err_g); };
+  RecordProperty("order_w", std::to_string(p_w(last)));
+  RecordProperty("order_g", std::to_string(p_g(last)));
   RecordProperty("err_w_finest", std::to_string(levels[last].err_w));
   RecordProperty("err_g_finest", std::to_string(levels[last].err_g));
 
-  for (const Level& L : levels) EXPECT_TRUE(L.converged) << "n = " << L.n;
+  for (const MmsLevel& L : levels) EXPECT_TRUE(L.converged) << "n = " << L.nx;
   // Sign conventions of the sources: the residual of the exact state must fall with the grid.
   for (std::size_t l = 1; l < levels.size(); ++l) {
-    EXPECT_LT(levels[l].res_w, 0.5 * levels[l - 1].res_w) << "n = " << levels[l].n;
-    EXPECT_LT(levels[l].res_g, 0.5 * levels[l - 1].res_g) << "n = " << levels[l].n;
+    EXPECT_LT(levels[l].res_w, 0.5 * levels[l - 1].res_w) << "n = " << levels[l].nx;
+    EXPECT_LT(levels[l].res_g, 0.5 * levels[l - 1].res_g) << "n = " << levels[l].nx;
   }
   // Observed order on the two finest pairs, both fields.
   for (std::size_t l = last - 1; l <= last; ++l) {
-    EXPECT_GT(order(levels[l - 1].err_w, levels[l].err_w), 1.8) << "w, n = " << levels[l].n;
-    EXPECT_GT(order(levels[l - 1].err_g, levels[l].err_g), 1.8) << "g, n = " << levels[l].n;
+    EXPECT_GT(p_w(l), 1.8) << "w, n = " << levels[l].nx;
+    EXPECT_GT(p_g(l), 1.8) << "g, n = " << levels[l].nx;
   }
   // The finest errors themselves: a solver converging to another state fails here.
   EXPECT_LT(levels[last].err_w, 1e-3);
@@ -493,5 +347,217 @@ TEST_P(Mms, SecondOrderInBothFields) {
 
 INSTANTIATE_TEST_SUITE_P(Cases, Mms, ::testing::ValuesIn(all_cases()),
                          [](const ::testing::TestParamInfo<MmsCase>& info) { return info.param.name; });
+
+// =============================================================================================
+// 2D
+// =============================================================================================
+
+struct MmsCase2D {
+  std::string name;
+  Geometry geometry = Geometry::axisymmetric;
+  Form form = Form::dynamic;
+  double x0 = 0.02, x1 = 0.05, y0 = 0.0, y1 = 0.02;  // domain (m)
+  // w = W0 + V (s + cw sin(pi s)) + U (t + ew sin(pi t)) + Lam s t
+  double W0 = 0.2, V = -0.15, cw = 0.2, U = 0.03, ew = 0.2, Lam = 0.01;
+  // g = g0 (1 + a cos(kx pi s + px)) (1 + b cos(ky pi t + py)) (1 + e cos(pi s) cos(pi t))
+  double g0 = 1.2, a = 0.2, kx = 0.75, px = 0.0, b = 0.2, ky = 0.5, py = 0.0, e = 0.1;
+  // P = P0 (1 + p s) (1 + q (1 - t))
+  double P0 = 40.0, p = 0.5, q = 0.5;
+  FB::Kind g_xlo = FB::zero_flux, g_xhi = FB::dirichlet, g_ylo = FB::zero_flux, g_yhi = FB::dirichlet;
+  bool stretched = false;
+  bool crossing = false;  // mu must lie on both sides of mu_s (asserted)
+  std::vector<int> levels{16, 32, 64, 128};  // nx; ny = 3 nx / 4
+};
+
+std::ostream& operator<<(std::ostream& os, const MmsCase2D& c) { return os << c.name; }
+
+MmsExact exact(const MmsCase2D& c, double x, double y) {
+  const double Lx = c.x1 - c.x0, Ly = c.y1 - c.y0;
+  const double s = (x - c.x0) / Lx, t = (y - c.y0) / Ly;
+  MmsExact E;
+  // velocity
+  E.w = c.W0 + c.V * (s + c.cw * std::sin(pi * s)) + c.U * (t + c.ew * std::sin(pi * t)) + c.Lam * s * t;
+  const double ws = c.V * (1.0 + c.cw * pi * std::cos(pi * s)) + c.Lam * t;
+  const double wt = c.U * (1.0 + c.ew * pi * std::cos(pi * t)) + c.Lam * s;
+  const double wss = -c.V * c.cw * pi * pi * std::sin(pi * s);
+  const double wtt = -c.U * c.ew * pi * pi * std::sin(pi * t);
+  E.wx = ws / Lx;
+  E.wy = wt / Ly;
+  E.wxx = wss / (Lx * Lx);
+  E.wyy = wtt / (Ly * Ly);
+  // fluidity g = g0 A(s) B(t) C(s, t)
+  const double thx = c.kx * pi * s + c.px, thy = c.ky * pi * t + c.py;
+  const double A = 1.0 + c.a * std::cos(thx);
+  const double As = -c.a * c.kx * pi * std::sin(thx);
+  const double Ass = -c.a * (c.kx * pi) * (c.kx * pi) * std::cos(thx);
+  const double B = 1.0 + c.b * std::cos(thy);
+  const double Bt = -c.b * c.ky * pi * std::sin(thy);
+  const double Btt = -c.b * (c.ky * pi) * (c.ky * pi) * std::cos(thy);
+  const double cs = std::cos(pi * s), ss = std::sin(pi * s), ct = std::cos(pi * t), st = std::sin(pi * t);
+  const double C = 1.0 + c.e * cs * ct;
+  const double Cs = -c.e * pi * ss * ct;
+  const double Ct = -c.e * pi * cs * st;
+  const double Css = -c.e * pi * pi * cs * ct;
+  const double Ctt = Css;
+  E.g = c.g0 * A * B * C;
+  E.gx = c.g0 * B * (As * C + A * Cs) / Lx;
+  E.gy = c.g0 * A * (Bt * C + B * Ct) / Ly;
+  E.gxx = c.g0 * B * (Ass * C + 2.0 * As * Cs + A * Css) / (Lx * Lx);
+  E.gyy = c.g0 * A * (Btt * C + 2.0 * Bt * Ct + B * Ctt) / (Ly * Ly);
+  // pressure
+  E.P = c.P0 * (1.0 + c.p * s) * (1.0 + c.q * (1.0 - t));
+  E.Px = c.P0 * c.p * (1.0 + c.q * (1.0 - t)) / Lx;
+  E.Py = -c.P0 * (1.0 + c.p * s) * c.q / Ly;
+  return E;
+}
+
+MmsProblem problem(const MmsCase2D& c, int nx) {
+  MmsProblem p;
+  p.geometry = c.geometry;
+  p.form = c.form;
+  p.material = Material{};
+  p.x_axis = {c.x0, c.x1, nx};
+  p.y_axis = AxisSpec{c.y0, c.y1, 3 * nx / 4};
+  if (c.stretched) {
+    p.x_axis.cluster = Cluster::interior;
+    p.x_axis.beta = 2.5;
+    p.x_axis.center = c.x0 + 0.4 * (c.x1 - c.x0);
+    p.y_axis->cluster = Cluster::low;
+    p.y_axis->beta = 1.5;
+  }
+  p.exact = [c](double x, double y) { return exact(c, x, y); };
+  p.g_kind = {c.g_xlo, c.g_xhi, c.g_ylo, c.g_yhi};
+  p.V = c.V;
+  return p;
+}
+
+std::vector<MmsCase2D> mms_cases() {
+  std::vector<MmsCase2D> v;
+  {  // axisymmetric dynamic: g zero flux at r = R_i and z = 0, Dirichlet at R_o and at the top
+    MmsCase2D c;
+    c.name = "axi_dynamic";
+    c.crossing = true;
+    v.push_back(c);
+  }
+  {  // axisymmetric reduced, mu crossing mu_s; Dirichlet g at R_i and the bottom instead
+    MmsCase2D c;
+    c.name = "axi_reduced_crossing";
+    c.form = Form::reduced;
+    c.px = -0.75 * pi;  // (1 + a cos(0.75 pi (s - 1))): g_s = 0 at s = 1 only
+    c.py = -0.5 * pi;   // (1 + b cos(0.5 pi (t - 1))): g_t = 0 at t = 1 only
+    c.g_xlo = FB::dirichlet;
+    c.g_xhi = FB::zero_flux;
+    c.g_ylo = FB::dirichlet;
+    c.g_yhi = FB::zero_flux;
+    c.crossing = true;
+    v.push_back(c);
+  }
+  {  // planar dynamic, x in [0, 0.02], y in [0, 0.015]; zero flux on three sides
+    MmsCase2D c;
+    c.name = "planar_dynamic";
+    c.geometry = Geometry::planar;
+    c.x0 = 0.0;
+    c.x1 = 0.02;
+    c.y0 = 0.0;
+    c.y1 = 0.015;
+    c.W0 = 0.0;
+    c.V = 6e-4;
+    c.U = 3e-4;
+    c.Lam = 1e-4;
+    c.g0 = 0.45;
+    c.a = 0.4;
+    c.kx = 1.0;  // g_s = 0 at both x ends
+    c.b = 0.3;
+    c.ky = 0.5;
+    c.g_xlo = FB::zero_flux;
+    c.g_xhi = FB::zero_flux;
+    c.g_ylo = FB::zero_flux;
+    c.g_yhi = FB::dirichlet;
+    c.P0 = 50.0;
+    c.crossing = true;
+    v.push_back(c);
+  }
+  {  // axisymmetric dynamic on a stretched grid (interior clustering in r, low in z)
+    MmsCase2D c;
+    c.name = "axi_dynamic_stretched";
+    c.stretched = true;
+    c.crossing = true;
+    v.push_back(c);
+  }
+  return v;
+}
+
+class Mms2D : public ::testing::TestWithParam<MmsCase2D> {};
+
+TEST_P(Mms2D, SecondOrderInBothFields) {
+  const MmsCase2D& c = GetParam();
+  const Material m{};
+
+  // The case must be what it claims: zero flux only where d g/dn = 0; |grad w| > 0; g, P > 0.
+  const int K = 200;
+  for (int k = 0; k <= K; ++k) {
+    const double x = c.x0 + (c.x1 - c.x0) * k / K, y = c.y0 + (c.y1 - c.y0) * k / K;
+    const double tol = 1e-12;
+    if (c.g_xlo == FB::zero_flux) {
+      ASSERT_LT(std::abs(exact(c, c.x0, y).gx) * (c.x1 - c.x0), tol) << "g_x != 0 on x_lo";
+    }
+    if (c.g_xhi == FB::zero_flux) {
+      ASSERT_LT(std::abs(exact(c, c.x1, y).gx) * (c.x1 - c.x0), tol) << "g_x != 0 on x_hi";
+    }
+    if (c.g_ylo == FB::zero_flux) {
+      ASSERT_LT(std::abs(exact(c, x, c.y0).gy) * (c.y1 - c.y0), tol) << "g_y != 0 on y_lo";
+    }
+    if (c.g_yhi == FB::zero_flux) {
+      ASSERT_LT(std::abs(exact(c, x, c.y1).gy) * (c.y1 - c.y0), tol) << "g_y != 0 on y_hi";
+    }
+  }
+  double mu_min = 1e300, mu_max = 0.0, grad_min = 1e300, grad_max = 0.0;
+  for (int k = 0; k <= K; ++k)
+    for (int l = 0; l <= K; ++l) {
+      const double x = c.x0 + (c.x1 - c.x0) * k / K, y = c.y0 + (c.y1 - c.y0) * l / K;
+      const MmsExact E = exact(c, x, y);
+      ASSERT_GT(E.g, 0.0);
+      ASSERT_GT(E.P, 0.0);
+      const MmsDerived D = mms_derived(c.geometry, m, x, E);
+      mu_min = std::min(mu_min, D.mu);
+      mu_max = std::max(mu_max, D.mu);
+      grad_min = std::min(grad_min, std::hypot(E.wx, E.wy));
+      grad_max = std::max(grad_max, std::hypot(E.wx, E.wy));
+    }
+  ASSERT_GT(grad_min, 0.1 * grad_max) << "|grad w| must stay away from 0";
+  if (c.crossing) {
+    ASSERT_LT(mu_min, m.mu_s - 0.01);
+    ASSERT_GT(mu_max, m.mu_s + 0.01);
+  }
+
+  std::vector<MmsLevel> levels;
+  for (int nx : c.levels) levels.push_back(mms_level(problem(c, nx)));
+  char title[256];
+  std::snprintf(title, sizeof title, "MMS 2D %s: mu in [%.3f, %.3f], mu_s = %.2f", c.name.c_str(), mu_min, mu_max, m.mu_s);
+  std::cout << mms_table(title, levels) << std::flush;
+
+  const std::size_t last = levels.size() - 1;
+  const double pw = mms_order(levels[last - 1], levels[last], levels[last - 1].err_w, levels[last].err_w);
+  const double pg = mms_order(levels[last - 1], levels[last], levels[last - 1].err_g, levels[last].err_g);
+  RecordProperty("order_w", std::to_string(pw));
+  RecordProperty("order_g", std::to_string(pg));
+  RecordProperty("err_w_finest", std::to_string(levels[last].err_w));
+  RecordProperty("err_g_finest", std::to_string(levels[last].err_g));
+
+  for (const MmsLevel& L : levels) EXPECT_TRUE(L.converged) << "nx = " << L.nx;
+  // Sign conventions of the sources: the residual of the exact state falls with the grid.
+  for (std::size_t l = 1; l < levels.size(); ++l) {
+    EXPECT_LT(levels[l].res_w, 0.7 * levels[l - 1].res_w) << "nx = " << levels[l].nx;
+    EXPECT_LT(levels[l].res_g, 0.5 * levels[l - 1].res_g) << "nx = " << levels[l].nx;
+  }
+  EXPECT_GT(pw, 1.8) << "w, finest pair";
+  EXPECT_GT(pg, 1.8) << "g, finest pair";
+  // The finest errors themselves: a solver converging to another state fails here.
+  EXPECT_LT(levels[last].err_w, 1e-3);
+  EXPECT_LT(levels[last].err_g, 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, Mms2D, ::testing::ValuesIn(mms_cases()),
+                         [](const ::testing::TestParamInfo<MmsCase2D>& info) { return info.param.name; });
 
 }  // namespace

@@ -439,7 +439,7 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
     ASSERT_TRUE(kr.converged) << "reduced Newton from the dynamic state: flag " << kr.flag << ", residual "
                               << kr.residual_norm;
     const Fields fr = reduced.fields(kr.y.data());
-    const Decay dr = decay(m, c, reduced.axis().centres(), fr.g, fr.mu, fr.I, 5, 25);
+    const Decay dr = decay(m, c, reduced.x_axis().centres(), fr.g, fr.mu, fr.I, 5, 25);
     fmt::print("  creep L = 30 xi: slope of ln g * xi: dynamic {:.7f}, reduced {:.7f} (rel diff {:.2e}); eps = {:.2e}\n",
                dd.slope_xi, dr.slope_xi, dd.slope_xi / dr.slope_xi - 1, dd.eps);
     EXPECT_LT(dd.eps, 1e-3);

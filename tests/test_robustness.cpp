@@ -30,7 +30,6 @@
 #include "ngf/config/case.hpp"
 #include "ngf/errors.hpp"
 #include "ngf/model/antiplane_model.hpp"
-#include "ngf/model/antiplane_model_2d.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/scenes/split_bottom.hpp"
 #include "ngf/sim/runner.hpp"
@@ -218,7 +217,7 @@ TEST(IdaCalcIc, ConsistentValuesFromATinyFluidity) {
   ASSERT_EQ(model.residual(0.0, s.y.data(), nullptr, R.data()), 0);  // the steady residual R(y)
   model.residual_scales(scale.data());
   double rate_min = INFINITY;
-  for (int i = 0; i < model.n(); ++i) {
+  for (int i = 0; i < model.nx(); ++i) {
     const long w = AntiPlaneModel::iw(i), u = AntiPlaneModel::iu(i);
     EXPECT_EQ(s.y[u], scene.y0[u]) << "ln g is the given initial state";
     EXPECT_LT(std::abs(R[w]) / scale[w], 1e-10) << "momentum balance holds in cell " << i;
@@ -242,7 +241,7 @@ TEST(IdaCalcIc, ConsistentToRoundOffFromTheDefaultStart) {
   {
     Case c = Case::load_file("cases/split_bottom.toml", {"grid.nr=20", "grid.nz=10", "case.mode=\"transient\""});
     const SplitBottomSetup setup = build_split_bottom(c);
-    const AntiPlaneModel2D model(setup.spec);
+    const AntiPlaneModel model(setup.spec);
     EXPECT_LT(start_residual(model, consistent_start(model, setup.y0, setup.spec.material.t0)), 1e-10)
         << "split-bottom cell";
   }
@@ -269,7 +268,7 @@ TEST(IdaCalcIc, DerivativeCoefficientsAreThoseOfTheResidual) {
   check(AntiPlaneModel(s1.spec), s1.y0);
   Case c2 = Case::load_file("cases/split_bottom.toml", {"grid.nr=8", "grid.nz=4", "material.t0=0.25"});
   const SplitBottomSetup s2 = build_split_bottom(c2);
-  const AntiPlaneModel2D m2(s2.spec);
+  const AntiPlaneModel m2(s2.spec);
   check(m2, s2.y0);
 }
 

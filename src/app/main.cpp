@@ -34,7 +34,7 @@ int describe(const std::string& path, const std::vector<std::string>& sets, bool
   }
   if (c.scene() == "split_bottom") {
     ngf::SplitBottomSetup s = ngf::build_split_bottom(c);
-    const ngf::Axis ax(s.spec.x_axis), ay(s.spec.y_axis);
+    const ngf::Axis ax(s.spec.x_axis), ay(*s.spec.y_axis);
     std::cout << c.resolved_toml() << "\n";
     std::cout << fmt::format("# grid: {} x {} cells (r x z) on [{:.6g}, {:.6g}] x [0, {:.6g}] m; dr {:.4g} to {:.4g} m, "
                              "dz {:.4g} to {:.4g} m\n",
@@ -51,7 +51,7 @@ int describe(const std::string& path, const std::vector<std::string>& sets, bool
     return 0;
   }
   ngf::SceneSetup s = ngf::build_scene(c);
-  const ngf::Axis axis(s.spec.axis);
+  const ngf::Axis axis(s.spec.x_axis);
   std::cout << c.resolved_toml() << "\n";
   std::cout << fmt::format("# grid: {} cells on [{:.6g}, {:.6g}] m ({}), cell widths {:.4g} to {:.4g} m\n", axis.n(),
                            axis.lo(), axis.hi(), s.coordinate, axis.min_width(), axis.max_width());

@@ -17,8 +17,8 @@ struct Profile {
 
 // Velocity profile for a given flux at the high end; integrates from the wall `fixed_side`
 // whose velocity is w_fixed. The flux is Phi(x) = a(x) tau_xy(x) = Phi_hi + int_x^hi f.
-Profile profile_for(const AntiPlaneSpec& s, double phi_hi, int fixed_side, double w_fixed) {
-  const Axis axis(s.axis);
+Profile profile_for(const ModelSpec& s, double phi_hi, int fixed_side, double w_fixed) {
+  const Axis axis(s.x_axis);
   const int n = axis.n();
   const auto& xf = axis.faces();
   const auto& xc = axis.centres();
@@ -64,8 +64,9 @@ Profile profile_for(const AntiPlaneSpec& s, double phi_hi, int fixed_side, doubl
 
 }  // namespace
 
-LocalSolution local_solution(const AntiPlaneSpec& s) {
-  const Axis axis(s.axis);
+LocalSolution local_solution(const ModelSpec& s) {
+  const VelocityBC &w_lo = s.w_bc.x_lo.at(0), &w_hi = s.w_bc.x_hi.at(0);
+  const Axis axis(s.x_axis);
   const int n = axis.n();
   const bool axi = s.geometry == Geometry::axisymmetric;
   const double a_lo = axi ? axis.lo() * axis.lo() : 1.0, a_hi = axi ? axis.hi() * axis.hi() : 1.0;
@@ -75,11 +76,11 @@ LocalSolution local_solution(const AntiPlaneSpec& s) {
   // Which wall is fixed (integration start) and how the flux constant is set.
   int fixed_side;
   double w_fixed;
-  if (s.w_lo.kind == VelocityBC::velocity && s.w_hi.kind == VelocityBC::velocity) {
+  if (w_lo.kind == VelocityBC::velocity && w_hi.kind == VelocityBC::velocity) {
     // both walls move: integrate from the one at rest (or the low one), bisect on the flux
-    fixed_side = (s.w_hi.value == 0.0 && s.w_lo.value != 0.0) ? 1 : 0;
-    w_fixed = fixed_side == 0 ? s.w_lo.value : s.w_hi.value;
-    const double target = fixed_side == 0 ? s.w_hi.value : s.w_lo.value;
+    fixed_side = (w_hi.value == 0.0 && w_lo.value != 0.0) ? 1 : 0;
+    w_fixed = fixed_side == 0 ? w_lo.value : w_hi.value;
+    const double target = fixed_side == 0 ? w_hi.value : w_lo.value;
     const int drive_side = 1 - fixed_side;
     auto w_drive = [&](double phi) {
       Profile p = profile_for(s, phi, fixed_side, w_fixed);
@@ -110,12 +111,12 @@ LocalSolution local_solution(const AntiPlaneSpec& s) {
   }
   // one wall prescribes traction or is free: the flux constant follows from it
   double phi_hi;
-  if (s.w_hi.kind == VelocityBC::traction) phi_hi = a_hi * s.w_hi.value;
-  else if (s.w_hi.kind == VelocityBC::free) phi_hi = 0.0;
-  else if (s.w_lo.kind == VelocityBC::traction) phi_hi = -a_lo * s.w_lo.value - body_total;  // tau_xy(lo) = -t
+  if (w_hi.kind == VelocityBC::traction) phi_hi = a_hi * w_hi.value;
+  else if (w_hi.kind == VelocityBC::free) phi_hi = 0.0;
+  else if (w_lo.kind == VelocityBC::traction) phi_hi = -a_lo * w_lo.value - body_total;  // tau_xy(lo) = -t
   else phi_hi = -body_total;  // free low end
-  fixed_side = s.w_lo.kind == VelocityBC::velocity ? 0 : 1;
-  w_fixed = fixed_side == 0 ? s.w_lo.value : s.w_hi.value;
+  fixed_side = w_lo.kind == VelocityBC::velocity ? 0 : 1;
+  w_fixed = fixed_side == 0 ? w_lo.value : w_hi.value;
   Profile p = profile_for(s, phi_hi, fixed_side, w_fixed);
   return {p.w, p.g, p.mu, p.gdot, phi_hi};
 }

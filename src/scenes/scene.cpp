@@ -39,8 +39,8 @@ FluidityBC fluidity_bc(Case& c, const char* kind_key, const char* value_key) {
 // still zones (mu <= mu_s) the non-local creep that decays from the nearest flowing cell as
 // exp(-int dx / xi(mu)), started at a tenth of the nominal fluidity. Without any flowing cell
 // (a sub-yield drive) the guess is uniform, a thousandth of the nominal fluidity.
-std::vector<double> creep_estimate(const AntiPlaneSpec& s, const LocalSolution& loc, double g_nominal) {
-  const Axis axis(s.axis);
+std::vector<double> creep_estimate(const ModelSpec& s, const LocalSolution& loc, double g_nominal) {
+  const Axis axis(s.x_axis);
   const int n = axis.n();
   const auto& x = axis.centres();
   std::vector<double> decay(n, INFINITY);  // int dx / xi from the nearest flowing cell
@@ -104,7 +104,13 @@ Material scene_material(Case& c) {
 SceneSetup build_scene(Case& c) {
   SceneSetup out;
   out.scene = c.scene();
-  AntiPlaneSpec& s = out.spec;
+  ModelSpec& s = out.spec;
+  // a 1D grid (no y axis) has one boundary face at each end
+  s.w_bc.x_lo.resize(1);
+  s.w_bc.x_hi.resize(1);
+  s.g_bc.x_lo.resize(1);
+  s.g_bc.x_hi.resize(1);
+  VelocityBC &w_lo = s.w_bc.x_lo[0], &w_hi = s.w_bc.x_hi[0];
   s.material = scene_material(c);
   const Material& m = s.material;
   const std::string form = c.str("case.form");
@@ -118,11 +124,11 @@ SceneSetup build_scene(Case& c) {
   const long n = c.integer("grid.n");
   require(n >= 3, fmt::format("grid.n = {}: at least 3 cells are needed", n));
   require(n <= 1000000, fmt::format("grid.n = {}: too many cells for a 1D scene", n));
-  s.axis.n = static_cast<int>(n);
+  s.x_axis.n = static_cast<int>(n);
   const std::string cl = c.str("grid.cluster");
-  s.axis.cluster = cl == "low" ? Cluster::low : cl == "high" ? Cluster::high : cl == "both" ? Cluster::both : Cluster::none;
-  s.axis.beta = c.number("grid.beta");
-  require(s.axis.beta >= 0.0 && s.axis.beta <= 20.0, fmt::format("grid.beta = {}: must lie in [0, 20]", s.axis.beta));
+  s.x_axis.cluster = cl == "low" ? Cluster::low : cl == "high" ? Cluster::high : cl == "both" ? Cluster::both : Cluster::none;
+  s.x_axis.beta = c.number("grid.beta");
+  require(s.x_axis.beta >= 0.0 && s.x_axis.beta <= 20.0, fmt::format("grid.beta = {}: must lie in [0, 20]", s.x_axis.beta));
 
   const double P_top = c.number("pressure.P_top");
   require(std::isfinite(P_top) && P_top >= 0.0, fmt::format("pressure.P_top = {}: must be >= 0 Pa", P_top));
@@ -134,51 +140,51 @@ SceneSetup build_scene(Case& c) {
     const double L = c.number("geometry.L");
     require(std::isfinite(L) && L > 0.0, fmt::format("geometry.L = {}: must be positive (m)", L));
     s.geometry = Geometry::planar;
-    s.axis.lo = 0.0;
-    s.axis.hi = L;
+    s.x_axis.lo = 0.0;
+    s.x_axis.hi = L;
     out.coordinate = "y";
     out.w_name = "v_x";
     out.w_unit = "m/s";
     if (c.flag("pressure.gravity")) G_n = c.number("gravity.G");
-    s.w_lo = {VelocityBC::velocity, 0.0};
+    w_lo = {VelocityBC::velocity, 0.0};
     out.drive_side = 1;
     if (drive == "speed") {
       const double V = c.number("drive.wall_speed");
       require(std::isfinite(V) && V != 0.0, fmt::format("drive.wall_speed = {}: must be non-zero (m/s)", V));
       require(std::isnan(c.number("drive.wall_stress")), "drive.wall_stress is set but drive.kind = \"speed\"");
-      s.w_hi = {VelocityBC::velocity, V};
+      w_hi = {VelocityBC::velocity, V};
     } else {
       const double tau = c.number("drive.wall_stress");
       require(std::isfinite(tau) && tau != 0.0,
               fmt::format("drive.wall_stress = {}: set a non-zero wall stress in Pa for drive.kind = \"stress\"", tau));
       require(!c.user_set("drive.wall_speed") || std::isnan(c.number("drive.wall_speed")),
               "drive.wall_speed is set but drive.kind = \"stress\" (remove it or set it to nan)");
-      s.w_hi = {VelocityBC::traction, tau};
+      w_hi = {VelocityBC::traction, tau};
     }
   } else if (out.scene == "annular") {
     const double Ri = c.number("geometry.R_i"), Ro = c.number("geometry.R_o");
     require(std::isfinite(Ri) && Ri > 0.0, fmt::format("geometry.R_i = {}: must be positive (m)", Ri));
     require(std::isfinite(Ro) && Ro > Ri, fmt::format("geometry.R_o = {}: must exceed R_i = {} (m)", Ro, Ri));
     s.geometry = Geometry::axisymmetric;
-    s.axis.lo = Ri;
-    s.axis.hi = Ro;
+    s.x_axis.lo = Ri;
+    s.x_axis.hi = Ro;
     out.coordinate = "r";
     out.w_name = "omega";
     out.w_unit = "rad/s";
-    s.w_hi = {VelocityBC::velocity, 0.0};
+    w_hi = {VelocityBC::velocity, 0.0};
     out.drive_side = 0;
     if (drive == "speed") {
       const double w = c.number("drive.inner_speed");
       require(std::isfinite(w) && w != 0.0, fmt::format("drive.inner_speed = {}: must be non-zero (rad/s)", w));
       require(std::isnan(c.number("drive.inner_torque")), "drive.inner_torque is set but drive.kind = \"speed\"");
-      s.w_lo = {VelocityBC::velocity, w};
+      w_lo = {VelocityBC::velocity, w};
     } else {
       const double T = c.number("drive.inner_torque");
       require(std::isfinite(T) && T != 0.0,
               fmt::format("drive.inner_torque = {}: set a non-zero torque per unit height in N m/m for drive.kind = \"torque\"", T));
       require(!c.user_set("drive.inner_speed") || std::isnan(c.number("drive.inner_speed")),
               "drive.inner_speed is set but drive.kind = \"torque\" (remove it or set it to nan)");
-      s.w_lo = {VelocityBC::traction, T / (2.0 * std::numbers::pi * Ri * Ri)};
+      w_lo = {VelocityBC::traction, T / (2.0 * std::numbers::pi * Ri * Ri)};
     }
   } else if (out.scene == "chute") {
     const double H = c.number("geometry.H"), th = c.number("geometry.theta_deg");
@@ -189,33 +195,33 @@ SceneSetup build_scene(Case& c) {
     require(std::isfinite(G) && G > 0.0, fmt::format("gravity.G = {}: a chute needs gravity > 0", G));
     require(m.drho > 0.0, "material.drho = 0: a chute flows under its weight, which needs drho > 0");
     s.geometry = Geometry::planar;
-    s.axis.lo = 0.0;
-    s.axis.hi = H;
+    s.x_axis.lo = 0.0;
+    s.x_axis.hi = H;
     out.coordinate = "y";
     out.w_name = "v_x";
     out.w_unit = "m/s";
     G_n = G * std::cos(theta);
     body = m.phi * m.drho * G * std::sin(theta);
-    s.w_lo = {VelocityBC::velocity, 0.0};
-    s.w_hi = {VelocityBC::free, 0.0};
+    w_lo = {VelocityBC::velocity, 0.0};
+    w_hi = {VelocityBC::free, 0.0};
     out.drive_side = 0;
   } else {
     throw InputError("case.scene = \"" + out.scene + "\": unknown scene");
   }
-  s.g_lo = fluidity_bc(c, "fluidity.bc_lo", "fluidity.g_lo");
-  s.g_hi = fluidity_bc(c, "fluidity.bc_hi", "fluidity.g_hi");
+  s.g_bc.x_lo[0] = fluidity_bc(c, "fluidity.bc_lo", "fluidity.g_lo");
+  s.g_bc.x_hi[0] = fluidity_bc(c, "fluidity.bc_hi", "fluidity.g_hi");
 
   // pressure and body force at the cell centres; depth is measured from the high end
-  const Axis axis(s.axis);
+  const Axis axis(s.x_axis);
   s.P.resize(n);
-  for (int i = 0; i < n; ++i) s.P[i] = P_top + m.phi * m.drho * G_n * (s.axis.hi - axis.centres()[i]);
+  for (int i = 0; i < n; ++i) s.P[i] = P_top + m.phi * m.drho * G_n * (s.x_axis.hi - axis.centres()[i]);
   if (body != 0.0) s.body_force.assign(n, body);
   if (c.is_auto("pressure.P_min")) c.resolve("pressure.P_min", 0.5 * m.phi * m.drho * G_n * m.d);
   s.P_min = c.number("pressure.P_min");
   require(std::isfinite(s.P_min) && s.P_min >= 0.0, fmt::format("pressure.P_min = {}: must be >= 0 Pa", s.P_min));
   require(P_top > 0.0 || G_n > 0.0,
           "pressure is zero everywhere: set pressure.P_top > 0 (or pressure.gravity = true with drho > 0)");
-  out.P_drive_wall = out.drive_side == 1 ? P_top : P_top + m.phi * m.drho * G_n * (s.axis.hi - s.axis.lo);
+  out.P_drive_wall = out.drive_side == 1 ? P_top : P_top + m.phi * m.drho * G_n * (s.x_axis.hi - s.x_axis.lo);
 
   // scales from the local solution
   LocalSolution loc = local_solution(s);
@@ -228,11 +234,11 @@ SceneSetup build_scene(Case& c) {
   for (double P : s.P) Pmax = std::max(Pmax, P);
   if (!(gmax > 0.0)) gmax = rheology::g_loc(m, 1.5 * m.mu_s, std::max(Pmax, s.P_min));  // sub-yield drive
   out.g_nominal = gmax;
-  const double width = s.axis.hi - s.axis.lo;
-  double w_drive = s.w_lo.kind == VelocityBC::velocity && s.w_lo.value != 0.0 ? std::abs(s.w_lo.value)
-                   : s.w_hi.kind == VelocityBC::velocity && s.w_hi.value != 0.0 ? std::abs(s.w_hi.value)
+  const double width = s.x_axis.hi - s.x_axis.lo;
+  double w_drive = w_lo.kind == VelocityBC::velocity && w_lo.value != 0.0 ? std::abs(w_lo.value)
+                   : w_hi.kind == VelocityBC::velocity && w_hi.value != 0.0 ? std::abs(w_hi.value)
                                                                                  : 0.0;
-  if (w_drive == 0.0) w_drive = wmax > 0.0 ? wmax : gmax * m.mu_s * width * (s.geometry == Geometry::axisymmetric ? 1.0 / s.axis.lo : 1.0);
+  if (w_drive == 0.0) w_drive = wmax > 0.0 ? wmax : gmax * m.mu_s * width * (s.geometry == Geometry::axisymmetric ? 1.0 / s.x_axis.lo : 1.0);
   out.w_wall_nominal = w_drive;
   s.w_scale = w_drive;
 
@@ -256,10 +262,10 @@ SceneSetup build_scene(Case& c) {
 
   // probes
   out.probes = c.list("output.probes");
-  if (out.probes.empty()) out.probes = {s.axis.lo + 0.25 * width, s.axis.lo + 0.5 * width, s.axis.lo + 0.75 * width};
+  if (out.probes.empty()) out.probes = {s.x_axis.lo + 0.25 * width, s.x_axis.lo + 0.5 * width, s.x_axis.lo + 0.75 * width};
   for (double x : out.probes)
-    require(x >= s.axis.lo && x <= s.axis.hi,
-            fmt::format("output.probes: {} m lies outside the domain [{}, {}] m", x, s.axis.lo, s.axis.hi));
+    require(x >= s.x_axis.lo && x <= s.x_axis.hi,
+            fmt::format("output.probes: {} m lies outside the domain [{}, {}] m", x, s.x_axis.lo, s.x_axis.hi));
   return out;
 }
 

@@ -34,7 +34,7 @@ double bottom_speed(double a, double b, double R_S, double w, double omega0, boo
 
 SplitBottomSetup build_split_bottom(Case& c) {
   SplitBottomSetup out;
-  AntiPlane2DSpec& s = out.spec;
+  ModelSpec& s = out.spec;
   s.geometry = Geometry::axisymmetric;
   s.material = scene_material(c);
   const Material& m = s.material;
@@ -75,8 +75,8 @@ SplitBottomSetup build_split_bottom(Case& c) {
   require(wb >= 0.0 && wb <= 10.0, "grid.r_wall_beta must lie in [0, 10]");
   s.x_axis = {out.R_shaft, out.R_out, static_cast<int>(nr), rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
               rb > 0 ? rb : wb, out.R_S, wb};
-  s.y_axis = {0.0, out.H, static_cast<int>(nz), zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
-  const Axis ax(s.x_axis), ay(s.y_axis);
+  s.y_axis = AxisSpec{0.0, out.H, static_cast<int>(nz), zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
+  const Axis ax(s.x_axis), ay(*s.y_axis);
   const int n = ax.n() * ay.n();
 
   s.P.resize(n);
@@ -86,19 +86,19 @@ SplitBottomSetup build_split_bottom(Case& c) {
   s.P_min = c.number("pressure.P_min");
   require(std::isfinite(s.P_min) && s.P_min >= 0.0, "pressure.P_min must be >= 0 Pa");
 
-  s.w_xlo.assign(ay.n(), {VelocityBC::velocity, out.omega0});  // shaft
-  s.w_xhi.assign(ay.n(), {VelocityBC::velocity, 0.0});         // outer wall
-  s.w_yhi.assign(ax.n(), {VelocityBC::free, 0.0});             // free surface or frictionless plate
+  s.w_bc.x_lo.assign(ay.n(), {VelocityBC::velocity, out.omega0});  // shaft
+  s.w_bc.x_hi.assign(ay.n(), {VelocityBC::velocity, 0.0});         // outer wall
+  s.w_bc.y_hi.assign(ax.n(), {VelocityBC::free, 0.0});             // free surface or frictionless plate
   const std::string profile = c.str("geometry.split_profile");
   const bool smooth = profile == "smooth";
-  s.w_ylo.resize(ax.n());
+  s.w_bc.y_lo.resize(ax.n());
   for (int i = 0; i < ax.n(); ++i)
-    s.w_ylo[i] = {VelocityBC::velocity,
+    s.w_bc.y_lo[i] = {VelocityBC::velocity,
                   bottom_speed(ax.faces()[i], ax.faces()[i + 1], out.R_S, out.split_width, out.omega0, smooth)};
-  s.g_xlo.assign(ay.n(), {});
-  s.g_xhi.assign(ay.n(), {});
-  s.g_ylo.assign(ax.n(), {});
-  s.g_yhi.assign(ax.n(), {});
+  s.g_bc.x_lo.assign(ay.n(), {});
+  s.g_bc.x_hi.assign(ay.n(), {});
+  s.g_bc.y_lo.assign(ax.n(), {});
+  s.g_bc.y_hi.assign(ax.n(), {});
   s.w_scale = std::abs(out.omega0);
 
   // Nominal fluidity: a band of a few grains shearing at omega0 R_S over its width, at mu ~ mu_s.
@@ -118,8 +118,8 @@ SplitBottomSetup build_split_bottom(Case& c) {
         const int cidx = i + ax.n() * j;
         const double r = ax.centres()[i];
         // w is algebraic (IDACalcIC recomputes it), but a start that meets the walls helps its Newton
-        y[AntiPlaneModel2D::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
-        y[AntiPlaneModel2D::iu(cidx)] = std::log(g);
+        y[AntiPlaneModel::iw(cidx)] = out.omega0 * 0.5 * std::erfc((r - out.R_S) / width);
+        y[AntiPlaneModel::iu(cidx)] = std::log(g);
       }
     return y;
   };

@@ -23,7 +23,7 @@ namespace ngf {
 double cost_floor(Case& c, const std::vector<double>& y, int repeats) {
   if (c.scene() == "split_bottom") {
     const SplitBottomSetup scene = build_split_bottom(c);
-    const AntiPlaneModel2D model(scene.spec);
+    const AntiPlaneModel model(scene.spec);
     return time_factor_and_solve(model, y, repeats > 0 ? repeats : 5);
   }
   const SceneSetup scene = build_scene(c);

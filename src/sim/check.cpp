@@ -194,7 +194,7 @@ Stability stability_check(Case c, const std::vector<double>& y_ss, double w_wall
   auto unit = [](const std::vector<double>& faces, double x) { return (x - faces.front()) / (faces.back() - faces.front()); };
   if (c.scene() == "split_bottom") {
     const SplitBottomSetup s = build_split_bottom(c);
-    auto m = std::make_unique<AntiPlaneModel2D>(s.spec);
+    auto m = std::make_unique<AntiPlaneModel>(s.spec);
     for (int j = 0; j < m->ny(); ++j)
       for (int i = 0; i < m->nx(); ++i)
         pattern.push_back(std::cos(std::numbers::pi * unit(m->x_axis().faces(), m->x_axis().centres()[i])) *
@@ -205,8 +205,8 @@ Stability stability_check(Case c, const std::vector<double>& y_ss, double w_wall
   } else {
     const SceneSetup s = build_scene(c);
     auto m = std::make_unique<AntiPlaneModel>(s.spec);
-    for (int i = 0; i < m->n(); ++i)
-      pattern.push_back(std::cos(std::numbers::pi * unit(m->axis().faces(), m->axis().centres()[i])));
+    for (int i = 0; i < m->nx(); ++i)
+      pattern.push_back(std::cos(std::numbers::pi * unit(m->x_axis().faces(), m->x_axis().centres()[i])));
     g_nominal = s.g_nominal;
     t0 = s.spec.material.t0;
     model = std::move(m);

@@ -24,11 +24,11 @@ using detail::max_log_g;
 using detail::stats_json;
 
 // Steady solve with grid sequencing: the solution on a 4 times coarser grid (itself found the
-// same way) is interpolated, ln g and w linearly, as the first guess. Newton then needs a few
+// same way) is prolonged, ln g and w linearly, as the first guess. Newton then needs a few
 // iterations on the fine grid instead of many from the local-rheology estimate.
 KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const AntiPlaneModel& model,
                               const KinsolOptions& kopt, std::string& path, int depth = 0) {
-  const int n = model.n();
+  const int n = model.nx();
   std::vector<double> y0 = scene.y0;
   std::string coarse_path;
   SolverStats coarse_stats;
@@ -39,17 +39,7 @@ KinsolResult steady_sequenced(const Case& c, const SceneSetup& scene, const Anti
     const AntiPlaneModel mc(sc.spec);
     const KinsolResult rc = steady_sequenced(cc, sc, mc, kopt, coarse_path, depth + 1);
     coarse_stats = rc.stats;
-    const auto& xc = mc.axis().centres();
-    std::vector<double> wc(nc), uc(nc);
-    for (int i = 0; i < nc; ++i) {
-      wc[i] = rc.y[AntiPlaneModel::iw(i)];
-      uc[i] = rc.y[AntiPlaneModel::iu(i)];
-    }
-    const auto& xf = model.axis().centres();
-    for (int i = 0; i < n; ++i) {
-      y0[AntiPlaneModel::iw(i)] = interpolate(xc, wc, xf[i], true);
-      y0[AntiPlaneModel::iu(i)] = interpolate(xc, uc, xf[i], true);
-    }
+    y0 = prolong(mc, rc.y, model);
   }
   return detail::finish_sequenced(model, y0, scene.y0, scene.y_estimate, scene.initial_desc, kopt,
                                   model.spec().material.t0, coarse_path, coarse_stats, fmt::format("{} cells", n), path);
@@ -65,7 +55,7 @@ std::string onset_advice(const Case& c, const SceneSetup& scene, const std::stri
       return fmt::format("tan(theta) = {:.4g} <= mu_s = {:.4g}: the stress ratio stays below yield in a layer of any "
                          "thickness, g = 0 is the only steady state; tilt the chute beyond atan(mu_s) = {:.4g} deg",
                          tan_theta, m.mu_s, std::atan(m.mu_s) * 180.0 / std::numbers::pi);
-    if (c.number("pressure.P_top") == 0.0 && scene.spec.g_lo.kind == FluidityBC::dirichlet && scene.spec.g_lo.value == 0.0) {
+    if (c.number("pressure.P_top") == 0.0 && scene.spec.g_bc.x_lo[0].kind == FluidityBC::dirichlet && scene.spec.g_bc.x_lo[0].value == 0.0) {
       const double H = c.number("geometry.H");
       const double H_stop = 0.5 * std::numbers::pi * m.A * m.d / std::sqrt(tan_theta - m.mu_s);
       if (H < H_stop)
@@ -74,8 +64,9 @@ std::string onset_advice(const Case& c, const SceneSetup& scene, const std::stri
                            H, H_stop);
     }
   }
-  const bool speed_driven = (scene.spec.w_lo.kind == VelocityBC::velocity && scene.spec.w_lo.value != 0.0) ||
-                            (scene.spec.w_hi.kind == VelocityBC::velocity && scene.spec.w_hi.value != 0.0);
+  const VelocityBC &w_lo = scene.spec.w_bc.x_lo[0], &w_hi = scene.spec.w_bc.x_hi[0];
+  const bool speed_driven = (w_lo.kind == VelocityBC::velocity && w_lo.value != 0.0) ||
+                            (w_hi.kind == VelocityBC::velocity && w_hi.value != 0.0);
   if (!speed_driven) {
     // the stress ratio follows from momentum balance alone
     const LocalSolution loc = local_solution(scene.spec);
@@ -95,7 +86,7 @@ RunOutput run_case(Case& c) {
   SceneSetup scene = build_scene(c);
   AntiPlaneModel model(scene.spec);
   const Material& mat = scene.spec.material;
-  const int n = model.n();
+  const int n = model.nx();
   const std::string mode = c.str("case.mode");
 
   double arrest_log_g = 0.0;
@@ -215,10 +206,10 @@ RunOutput run_case(Case& c) {
   if (mode != "steady") s["t_final_s"] = t_final;
   // (polish_dw is in units of the velocity scale, the nominal wall speed)
   if (!std::isnan(polish_dw)) s["polish_change"] = {{"max_dw_over_w_scale", polish_dw}, {"max_dln_g", polish_dlng}};
-  s["grid"] = {{"n", n}, {"min_width_m", model.axis().min_width()}, {"max_width_m", model.axis().max_width()}};
+  s["grid"] = {{"n", n}, {"min_width_m", model.x_axis().min_width()}, {"max_width_m", model.x_axis().max_width()}};
   s["stats"] = {{"ida", stats_json(ida_stats)}, {"kinsol", stats_json(kin_stats)}};
   nlohmann::json probes = nlohmann::json::array();
-  const auto& xc = model.axis().centres();
+  const auto& xc = model.x_axis().centres();
   std::vector<double> ln_g(n);  // g is interpolated in log space: it spans decades
   for (int i = 0; i < n; ++i) ln_g[i] = std::log(f.g[i]);
   for (double x : scene.probes)
@@ -236,7 +227,7 @@ RunOutput run_case(Case& c) {
   data.double_attrs = {{"w_wall", d.w_wall}, {"mu_s", mat.mu_s}, {"residual_max_norm", res_norm}};
   data.int_attrs = {{"converged", out.converged ? 1 : 0}};
   data.centres = xc;
-  data.faces = model.axis().faces();
+  data.faces = model.x_axis().faces();
   data.fields = {{"w", scene.w_unit, f.w}, {"w_norm", "1", w_norm}, {"g", "1/s", f.g},  {"mu", "1", f.mu},
                  {"P", "Pa", P},           {"gdot", "1/s", f.gdot}, {"I", "1", I},     {"xi", "m", f.xi},
                  {"g_loc", "1/s", f.g_loc}};

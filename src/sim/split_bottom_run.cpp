@@ -22,33 +22,12 @@ using detail::all_finite;
 using detail::max_log_g;
 using detail::stats_json;
 
-// Coarse-grid state -> first guess on a finer grid (w and ln g bilinearly, extrapolated at walls).
-std::vector<double> prolong(const AntiPlaneModel2D& coarse, const std::vector<double>& yc, const AntiPlaneModel2D& fine) {
-  const int nc = coarse.cells();
-  std::vector<double> w(nc), u(nc);
-  for (int c = 0; c < nc; ++c) {
-    w[c] = yc[AntiPlaneModel2D::iw(c)];
-    u[c] = yc[AntiPlaneModel2D::iu(c)];
-  }
-  std::vector<double> y(fine.size());
-  const auto& xs = coarse.x_axis().centres();
-  const auto& ys = coarse.y_axis().centres();
-  for (int j = 0; j < fine.ny(); ++j)
-    for (int i = 0; i < fine.nx(); ++i) {
-      const int c = fine.cell(i, j);
-      const double x = fine.x_axis().centres()[i], yy = fine.y_axis().centres()[j];
-      y[AntiPlaneModel2D::iw(c)] = bilinear(xs, ys, w, x, yy, true);
-      y[AntiPlaneModel2D::iu(c)] = bilinear(xs, ys, u, x, yy, true);
-    }
-  return y;
-}
-
 // Steady solve with grid sequencing: coarse grids of half the cells per direction, down to
 // 16 x 8 cells.
 // omega/omega0 at the probe points of a state
-std::vector<double> probe_values(const SplitBottomSetup& s, const AntiPlaneModel2D& model, const std::vector<double>& y) {
+std::vector<double> probe_values(const SplitBottomSetup& s, const AntiPlaneModel& model, const std::vector<double>& y) {
   std::vector<double> v(model.cells());
-  for (int c = 0; c < model.cells(); ++c) v[c] = y[AntiPlaneModel2D::iw(c)] / s.omega0;
+  for (int c = 0; c < model.cells(); ++c) v[c] = y[AntiPlaneModel::iw(c)] / s.omega0;
   std::vector<double> out;
   for (std::size_t k = 0; k < s.probes.size(); k += 2)
     out.push_back(bilinear(model.x_axis().centres(), model.y_axis().centres(), v, s.probes[k] * s.R_S,
@@ -56,7 +35,7 @@ std::vector<double> probe_values(const SplitBottomSetup& s, const AntiPlaneModel
   return out;
 }
 
-KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiPlaneModel2D& model,
+KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiPlaneModel& model,
                        const KinsolOptions& kopt, std::string& path, std::vector<double>* coarse_probes = nullptr) {
   std::vector<double> y0 = setup.y0;
   std::string coarse_path;
@@ -65,7 +44,7 @@ KinsolResult steady_2d(const Case& c, const SplitBottomSetup& setup, const AntiP
   if (c.flag("solver.sequencing") && nr >= 32 && nz >= 16) {
     Case cc = c.with("grid.nr=" + std::to_string(nr / 2)).with("grid.nz=" + std::to_string(nz / 2));
     const SplitBottomSetup sc = build_split_bottom(cc);
-    const AntiPlaneModel2D mc(sc.spec);
+    const AntiPlaneModel mc(sc.spec);
     const KinsolResult rc = steady_2d(cc, sc, mc, kopt, coarse_path);
     coarse_stats = rc.stats;
     // Richardson needs the exact ratio 2 (the same mapping on half the cells)
@@ -84,7 +63,7 @@ struct Diag2D {
   double dome_05 = NAN, dome_08 = NAN;
 };
 
-Diag2D diagnose_2d(const SplitBottomSetup& s, const AntiPlaneModel2D& model, const std::vector<double>& y) {
+Diag2D diagnose_2d(const SplitBottomSetup& s, const AntiPlaneModel& model, const std::vector<double>& y) {
   Diag2D d;
   const auto b = model.boundary_fluxes(y.data());
   const double two_pi = 2.0 * std::numbers::pi;
@@ -104,11 +83,11 @@ Diag2D diagnose_2d(const SplitBottomSetup& s, const AntiPlaneModel2D& model, con
     d.torque_still += (1.0 - f) * t;
   }
   d.imbalance = (d.torque_drive + d.torque_still) / std::abs(d.torque_drive);
-  for (int c = 0; c < model.cells(); ++c) d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel2D::iu(c)]));
+  for (int c = 0; c < model.cells(); ++c) d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel::iu(c)]));
   const auto& rc = model.x_axis().centres();
   const auto& zc = model.y_axis().centres();
   std::vector<double> v(model.cells());
-  for (int c = 0; c < model.cells(); ++c) v[c] = y[AntiPlaneModel2D::iw(c)] / s.omega0;
+  for (int c = 0; c < model.cells(); ++c) v[c] = y[AntiPlaneModel::iw(c)] / s.omega0;
   d.mid_r = rc;
   d.mid_v.resize(rc.size());
   for (std::size_t i = 0; i < rc.size(); ++i) d.mid_v[i] = bilinear(rc, zc, v, rc[i], 0.5 * s.H, false);
@@ -130,7 +109,7 @@ nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 RunOutput run_split_bottom(Case& c) {
   const auto t_start = std::chrono::steady_clock::now();
   SplitBottomSetup setup = build_split_bottom(c);
-  AntiPlaneModel2D model(setup.spec);
+  AntiPlaneModel model(setup.spec);
   const Material& mat = setup.spec.material;
   const int nc = model.cells();
   const std::string mode = c.str("case.mode");
@@ -149,7 +128,7 @@ RunOutput run_split_bottom(Case& c) {
     if (setup.spec.form == Form::reduced && c.str("solver.reduced_start") == "dynamic") {
       Case cd = c.with("case.form=dynamic");
       const SplitBottomSetup sd = build_split_bottom(cd);
-      const AntiPlaneModel2D md(sd.spec);
+      const AntiPlaneModel md(sd.spec);
       std::string dyn_path;
       const KinsolResult rd = steady_2d(cd, sd, md, kopt, dyn_path);
       r = detail::reduced_from_dynamic(model, rd, dyn_path, kopt, mat.t0, path);
@@ -180,14 +159,14 @@ RunOutput run_split_bottom(Case& c) {
       s_delta.push_back(d.fit.ok && std::isfinite(d.fit.delta) ? d.fit.delta : 0.0);
       if (snapshots)
         for (int k = 0; k < nc; ++k) {
-          snap_w.push_back(yy[AntiPlaneModel2D::iw(k)]);
-          snap_g.push_back(std::exp(yy[AntiPlaneModel2D::iu(k)]));
+          snap_w.push_back(yy[AntiPlaneModel::iw(k)]);
+          snap_g.push_back(std::exp(yy[AntiPlaneModel::iu(k)]));
         }
     };
     bool arrested = false, steady = false;
     auto monitor = [&](double, const double* yy, const double* yp) {
       double mlg = -INFINITY;
-      for (int k = 0; k < nc; ++k) mlg = std::max(mlg, yy[AntiPlaneModel2D::iu(k)]);
+      for (int k = 0; k < nc; ++k) mlg = std::max(mlg, yy[AntiPlaneModel::iu(k)]);
       if (mlg < arrest_log_g) return arrested = true;
       if (to_steady && detail::steady_measure(yp, model.size(), mat.t0) < ss_tol) return steady = true;
       return false;

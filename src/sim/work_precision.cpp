@@ -132,13 +132,13 @@ Samples sample_points(const Study& st, const Grid& coarsest) {
   Samples s;
   if (st.two_d) {
     const SplitBottomSetup scene = build_split_bottom(c);
-    const AntiPlaneModel2D model(scene.spec);
+    const AntiPlaneModel model(scene.spec);
     s.x = model.x_axis().centres();
     s.z = model.y_axis().centres();
   } else {
     const SceneSetup scene = build_scene(c);
     const AntiPlaneModel model(scene.spec);
-    s.x = model.axis().centres();
+    s.x = model.x_axis().centres();
   }
   return s;
 }

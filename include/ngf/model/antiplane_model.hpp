@@ -1,100 +1,121 @@
-// The anti-plane NGF system on a 1D cell-centred grid: velocity w (algebraic, quasi-static
-// momentum balance) and fluidity g (differential, Ginzburg-Landau form, or the steady reduced
-// form). The fluidity unknown is u = ln g: g > 0 holds by construction, the fluidity residual is
-// scaled by g (it reads as a relative rate), and Newton stays robust while g spans many decades.
+// The anti-plane NGF system (docs/model.md) on a structured cell-centred grid: one row of cells
+// along x (a 1D scene: planar y or annular r), or x by y (planar (x, y), or axisymmetric (r, z)
+// with w = omega). Velocity w (algebraic, quasi-static momentum balance) and fluidity g
+// (differential, Ginzburg-Landau form, or the steady reduced form). The fluidity unknown is
+// u = ln g: g > 0 holds by construction, the fluidity residual is scaled by g (it reads as a
+// relative rate), and Newton stays robust while g spans many decades.
 #pragma once
+#include <optional>
 #include <vector>
 
+#include "ngf/discretization/boundary.hpp"
+#include "ngf/discretization/face_grid.hpp"
+#include "ngf/discretization/operators.hpp"
 #include "ngf/mesh/grid.hpp"
 #include "ngf/model/cell_pair_system.hpp"
 #include "ngf/physics/rheology.hpp"
 
 namespace ngf {
 
-// Velocity boundary condition. `traction` is the shear traction the wall applies to the
-// material in the +w direction (Pa); `free` is traction-free.
-struct VelocityBC {
-  enum Kind { velocity, traction, free } kind = velocity;
-  double value = 0.0;  // wall velocity (w units) or traction (Pa)
-};
-
-// Fluidity boundary condition: zero flux, or a prescribed value (g = value, 1/s; 0 for a
-// rough base that stops fluidity).
-struct FluidityBC {
-  enum Kind { zero_flux, dirichlet } kind = zero_flux;
-  double value = 0.0;
-};
-
-struct AntiPlaneSpec {
+struct ModelSpec {
   Geometry geometry = Geometry::planar;
-  AxisSpec axis;
+  AxisSpec x_axis;                  // y (planar 1D), x (planar 2D) or r (axisymmetric)
+  std::optional<AxisSpec> y_axis;   // none: one row of cells along x (a 1D scene); z of the split-bottom cell
   Material material;
   Form form = Form::dynamic;
-  std::vector<double> P;           // pressure at cell centres, unfloored (Pa)
-  double P_min = 0.0;              // pressure floor; enters I (and so g_loc) only (Pa)
-  std::vector<double> body_force;  // momentum source per plain volume, added as f dx to each row (planar: N/m^3); empty = none
-  std::vector<double> g_source;    // extra source in t0 dg/dt per cell (1/s); tests only
-  VelocityBC w_lo, w_hi;
-  FluidityBC g_lo, g_hi;
-  double mu_eps = 1e-9;            // stress-ratio regularisation: mu = sqrt((m|grad w|/g)^2 + mu_eps^2)
-  double w_scale = 1.0;            // typical velocity (scales the momentum residual)
+  std::vector<double> P;            // per cell (index i + nx j), unfloored (Pa)
+  double P_min = 0.0;               // pressure floor; enters I (and so g_loc) only (Pa)
+  std::vector<double> body_force;   // per cell, momentum source per plain volume, added as f dx dy (planar: N/m^3); empty = none
+  std::vector<double> g_source;     // per cell, extra source in t0 dg/dt (1/s); tests only
+  BoundaryData<VelocityBC> w_bc;    // x_lo/x_hi: ny entries (1 in 1D); y_lo/y_hi: nx entries (none in 1D)
+  BoundaryData<FluidityBC> g_bc;
+  double mu_eps = 1e-9;             // stress-ratio regularisation: mu = sqrt((tau/P)^2 + mu_eps^2)
+  double w_scale = 1.0;             // typical velocity (scales the momentum residual)
 };
 
-// Derived fields at the cell centres.
+// Derived fields at the cell centres (index i + nx j).
 struct Fields {
   std::vector<double> w, g, mu, gdot, I, xi, g_loc;
 };
 
 class AntiPlaneModel final : public CellPairSystem {
  public:
-  explicit AntiPlaneModel(AntiPlaneSpec spec);
+  // Validates sizes, P > 0, a velocity condition somewhere, r > 0 (axisymmetric).
+  explicit AntiPlaneModel(ModelSpec spec);
+  AntiPlaneModel(const AntiPlaneModel&) = delete;
+  AntiPlaneModel& operator=(const AntiPlaneModel&) = delete;
 
-  int lower_bandwidth() const override { return 3; }
-  int upper_bandwidth() const override { return 3; }
+  // Band (lower = upper = 3) on a 1D grid; sparse (-1) with a fixed pattern of 2x2 blocks on
+  // the 5-point stencil in 2D.
+  int lower_bandwidth() const override { return grid_.one_dimensional() ? 3 : -1; }
+  int upper_bandwidth() const override { return grid_.one_dimensional() ? 3 : -1; }
+  void sparsity(std::vector<long>& row_ptr, std::vector<long>& cols) const override;
   int residual(double t, const double* y, const double* yp, double* F) const override;
   int jacobian(double t, double cj, const double* y, const double* yp, JacobianSink& J) const override;
   void residual_scales(double* s) const override;
   bool is_transient() const override { return spec_.form == Form::dynamic; }
 
-  int n() const { return n_; }
-  const Axis& axis() const { return axis_; }
-  const AntiPlaneSpec& spec() const { return spec_; }
+  bool one_dimensional() const { return grid_.one_dimensional(); }
+  int nx() const { return grid_.nx(); }
+  int ny() const { return grid_.ny(); }  // 1 on a 1D grid
+  int cells() const { return grid_.cells(); }
+  int cell(int i, int j) const { return grid_.cell(i, j); }
+  const Axis& x_axis() const { return grid_.x_axis(); }
+  const Axis& y_axis() const { return grid_.y_axis(); }  // 1D: one cell [0, 1] (unit depth), no faces along y
+  const FaceGrid& grid() const { return grid_; }
+  const ModelSpec& spec() const { return spec_; }
+  double P_rate(int c) const { return P_eff_[c]; }  // max(P, P_min): the pressure of the rate terms
 
-  // Fields (w, g, mu, ...) of a state vector.
   Fields fields(const double* y) const;
-  // Shear stress tau_xy (planar) or tau_r_theta (axisymmetric) on the wall at the low (side 0) or
-  // high (side 1) end, evaluated from the discrete flux (Pa).
-  double wall_shear_stress(const double* y, int side) const;
-  // Momentum flux through a wall: tau (planar, Pa) or r^2 tau (axisymmetric, N/m); the torque per
-  // unit height is 2 pi times the latter.
-  double wall_flux(const double* y, int side) const;
-  // Overwrites the velocities of y with the solution of the momentum balance for the fluidity
-  // of y (linear in w: one tridiagonal solve). Makes a state consistent: mu = tau/P everywhere.
+  // Momentum flux Phi through every boundary face, oriented along +x or +y: (axisymmetric) the
+  // torque through the face is 2 pi Phi; (planar) the force per unit length (1D: per unit area).
+  BoundaryData<double> boundary_fluxes(const double* y) const;
+  // Shear stress on boundary face k of side b: Phi over its traction factor (r_f^2 dy or the
+  // face extent), evaluated from the discrete flux (Pa).
+  double boundary_shear_stress(const double* y, Boundary b, int k) const;
+  // Overwrites the velocities of y with the solution of the momentum balance for the fluidity of
+  // y (linear in w): a consistent state, mu = tau/P everywhere. 1D: one tridiagonal solve.
   void solve_momentum(double* y) const;
-  // Pressure seen by the rate terms: max(P, P_min).
-  double P_rate(int i) const { return P_eff_[i]; }
 
  protected:
-  int cell_count() const override { return n_; }
+  int cell_count() const override { return grid_.cells(); }
   double velocity_scale() const override { return spec_.w_scale; }
   double time_scale() const override { return spec_.material.t0; }
 
  private:
-  struct Eval;  // per-cell intermediate values
-  void evaluate(const double* y, std::vector<Eval>& e) const;
+  // Flux Phi = c dw of a face with its coefficient (0 at traction and free walls) and their
+  // derivatives with respect to w and u = ln g of the cells L and R.
+  struct FaceFlux {
+    double phi = 0, c = 0;
+    double dwL = 0, dwR = 0, duL = 0, duR = 0;
+    double dcL = 0, dcR = 0;
+  };
+  struct CellEval {
+    double g = 0, mu = 0, I = 0, qx = 0, qy = 0;  // qx, qy: signed tau/P components
+  };
+  // g, the face fluxes and (with_mu) the cell stress ratios of a state: what residual,
+  // Jacobian and the derived fields all start from.
+  struct State {
+    std::vector<double> g;
+    std::vector<FaceFlux> ff;
+    std::vector<CellEval> e;
+  };
+  void evaluate(const double* y, State& s, bool with_mu = true) const;
+  FaceCoefficient coefficient(const Face& F, double gL, double gR) const;
+  FaceFlux face_flux(const Face& F, const double* y, double gL, double gR) const;
+  void validate() const;
 
-  AntiPlaneSpec spec_;
-  Axis axis_;
-  int n_;
-  std::vector<double> x_;       // centres
-  std::vector<double> P_eff_;   // floored pressure for I
-  std::vector<double> s_;       // sqrt(rho d^2 / P_eff)
-  std::vector<double> metric_;  // m at centres (1 or r)
-  std::vector<double> am_;      // momentum face factor: 1 or r_f^3
-  std::vector<double> at_;      // traction face factor: 1 or r_f^2
-  std::vector<double> ag_;      // fluidity face factor: 1 or r_f
-  std::vector<double> Vg_;      // fluidity cell volume: dx or (r_hi^2 - r_lo^2)/2
-  std::vector<double> Vm_;      // momentum cell volume: dx
+  ModelSpec spec_;
+  FaceGrid grid_;
+  std::vector<VelocityBC> wbc_;  // per boundary face (Face::bnd)
+  std::vector<FluidityBC> gbc_;
+  std::vector<double> P_eff_;    // max(P, P_min)
+  std::vector<double> s_;        // sqrt(rho d^2 / P_eff)
+  std::vector<double> wx_, wy_;  // face fluxes -> tau/P components at the centres
 };
+
+// A state of `coarse` carried to the cells of `fine`: w and ln g (bi)linearly (1D: linearly),
+// extrapolated at walls. The first guess of a grid-sequenced steady solve.
+std::vector<double> prolong(const AntiPlaneModel& coarse, const std::vector<double>& y, const AntiPlaneModel& fine);
 
 }  // namespace ngf

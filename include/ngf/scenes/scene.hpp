@@ -11,7 +11,7 @@ namespace ngf {
 
 struct SceneSetup {
   std::string scene;          // planar_shear | annular | chute
-  AntiPlaneSpec spec;
+  ModelSpec spec;            // a 1D grid: no y axis, one boundary face at each end
   std::string coordinate;     // "y" or "r"
   std::string w_name, w_unit; // "v_x" m/s or "omega" rad/s
   int drive_side = 1;         // wall whose traction/torque is reported (0 low, 1 high)
@@ -39,6 +39,6 @@ struct LocalSolution {
   std::vector<double> w, g, mu, gdot;
   double wall_flux = 0.0;  // a tau at the high end (1 or r^2 times tau_xy)
 };
-LocalSolution local_solution(const AntiPlaneSpec& spec);
+LocalSolution local_solution(const ModelSpec& spec);
 
 }  // namespace ngf

@@ -8,12 +8,12 @@
 #include <vector>
 
 #include "ngf/config/case.hpp"
-#include "ngf/model/antiplane_model_2d.hpp"
+#include "ngf/model/antiplane_model.hpp"
 
 namespace ngf {
 
 struct SplitBottomSetup {
-  AntiPlane2DSpec spec;
+  ModelSpec spec;
   double R_S = 0, R_shaft = 0, R_out = 0, H = 0, split_width = 0, omega0 = 0, P_top = 0;
   double g_nominal = 1;        // fluidity scale of the drive (1/s)
   std::vector<double> y0;      // first guess / initial state
