@@ -44,30 +44,34 @@ configure_file(include/ngf/version.hpp.in ${CMAKE_BINARY_DIR}/generated/ngf/vers
 add_library(ngf_core STATIC
   src/physics/rheology.cpp
   src/mesh/grid.cpp
+  src/discretization/face_grid.cpp
+  src/discretization/operators.cpp
+  src/discretization/interpolation.cpp
   src/model/antiplane_model.cpp
-  src/model/antiplane_model_2d.cpp
   src/solvers/sundials_common.cpp
   src/solvers/ida_driver.cpp
   src/solvers/kinsol_driver.cpp
-  src/scenes/scene.cpp
-  src/scenes/local_limit.cpp
-  src/scenes/split_bottom.cpp
-  src/config/case.cpp
   src/config/config.cpp
   src/config/schema.cpp
   src/config/validate.cpp
   src/io/hdf5_writer.cpp
   src/io/summary.cpp
   src/io/xdmf.cpp
-  src/sim/diagnostics.cpp
-  src/sim/runner.cpp
-  src/sim/series.cpp
-  src/sim/check.cpp
-  src/sim/split_bottom_run.cpp
-  src/sim/run_common.cpp
-  src/sim/bench.cpp
-  src/sim/work_precision.cpp
-  src/sim/band_fit.cpp
+  src/scenes/scene.cpp
+  src/scenes/column_scene.cpp
+  src/scenes/planar_shear.cpp
+  src/scenes/annular.cpp
+  src/scenes/chute.cpp
+  src/scenes/split_bottom.cpp
+  src/scenes/local_limit.cpp
+  src/scenes/band_fit.cpp
+  src/sim/simulation.cpp
+  src/sim/observers.cpp
+  src/sim/result_files.cpp
+  src/studies/check.cpp
+  src/studies/series.cpp
+  src/studies/bench.cpp
+  src/studies/work_precision.cpp
 )
 target_include_directories(ngf_core PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(ngf_core SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -13,9 +13,9 @@
 #include <filesystem>
 #include <fmt/core.h>
 
-#include "ngf/config/case.hpp"
-#include "ngf/sim/check.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/config/config.hpp"
+#include "ngf/studies/check.hpp"
+#include "ngf/sim/simulation.hpp"
 
 using namespace ngf;
 
@@ -23,7 +23,7 @@ namespace {
 
 std::string num(double v) { return fmt::format("{:.17g}", v); }
 
-const std::vector<double>& field(const RunOutput& r, const std::string& name) {
+const std::vector<double>& field(const RunResult& r, const std::string& name) {
   for (const auto& f : r.data.fields)
     if (f.name == name) return f.values;
   throw std::runtime_error("no field " + name);
@@ -62,7 +62,7 @@ std::string layer_case(double eps) {
 
 // solver.ftol = 1e-12: the two steady solves agree to about ftol, the forms exactly (g = g_loc).
 TEST(Check, HomogeneousShearAllThreeCoincide) {
-  const Case c = Case::from_string(layer_case(0.0), "homogeneous", {"check.stability=true", "solver.ftol=1e-12"});
+  const CaseConfig c = load_case_text(layer_case(0.0), "homogeneous", {"check.stability=true", "solver.ftol=1e-12"});
   const CheckReport r = run_check(c);
   std::cout << r.text;
   EXPECT_TRUE(r.passed);
@@ -77,7 +77,7 @@ TEST(Check, HomogeneousShearAllThreeCoincide) {
 TEST(Check, FormDifferenceScalesAsEpsSquared) {
   std::vector<double> le, lw, lg;
   for (double eps : {0.005, 0.01, 0.02, 0.04}) {
-    const Case c = Case::from_string(layer_case(eps), "weak_gravity");
+    const CaseConfig c = load_case_text(layer_case(eps), "weak_gravity");
     const CheckReport r = run_check(c);
     ASSERT_TRUE(r.json["ida_vs_kinsol"]["pass"].get<bool>()) << r.text;
     const double dw = jd(r.json, "dynamic_vs_reduced", "max_dw_over_w_wall");
@@ -105,13 +105,15 @@ TEST(Check, SubYieldCreepSameDecayLength) {
       "[drive]\nkind = 'stress'\nwall_stress = {}\n[fluidity]\nbc_hi = 'value'\ng_hi = 1e-6\n[grid]\nn = 150\n"
       "[solver]\nsequencing = false\n[check]\nstability = false\n",
       num(L), num(P), num(mu * P));
-  const Case c = Case::from_string(text, "creep");
+  const CaseConfig c = load_case_text(text, "creep");
   const CheckReport rep = run_check(c);
   std::cout << rep.text;
   EXPECT_TRUE(rep.json["ida_vs_kinsol"]["pass"].get<bool>());
   // the fields of the two steady stages, as the check computes them
-  Case cd = c.with("case.form=\"dynamic\""), cr = c.with("case.form=\"reduced\"");
-  const RunOutput rd = run_case(cd), rr = run_case(cr);
+  CaseConfig cd = c, cr = c;
+  cd.form = Form::dynamic;
+  cr.form = Form::reduced;
+  const RunResult rd = Simulation(cd).run(), rr = Simulation(cr).run();
   std::vector<double> x(rd.data.centres.size()), ld(x.size()), lr(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
     x[i] = rd.data.centres[i] / xi;
@@ -133,11 +135,11 @@ TEST(Check, EveryShippedCaseIdaAgreesWithKinsol) {
   ASSERT_FALSE(files.empty());
   for (const auto& f : files) {
     SCOPED_TRACE(f.string());
-    const Case probe = Case::load_file(f.string());
+    const CaseConfig probe = load_case_file(f.string());
     const std::vector<std::string> shrink =
-        probe.scene() == "split_bottom" ? std::vector<std::string>{"grid.nr=32", "grid.nz=16"}
+        is_2d(probe.scene) ? std::vector<std::string>{"grid.nr=32", "grid.nz=16"}
                                         : std::vector<std::string>{"grid.n=60"};
-    const Case c = Case::load_file(f.string(), shrink);
+    const CaseConfig c = load_case_file(f.string(), shrink);
     const CheckReport r = run_check(c);
     std::cout << r.text;
     for (const auto& s : r.json["stages"]) EXPECT_TRUE(s["ok"].get<bool>()) << s.dump();
@@ -151,7 +153,7 @@ TEST(Check, EveryShippedCaseIdaAgreesWithKinsol) {
 }
 
 TEST(Check, WritesReportAndFields) {
-  const Case c = Case::load_file("cases/annular.toml", {"grid.n=40", "check.stability=false"});
+  const CaseConfig c = load_case_file("cases/annular.toml", {"grid.n=40", "check.stability=false"});
   const std::string dir = (std::filesystem::temp_directory_path() / "ngf_test_check_out").string();
   std::filesystem::remove_all(dir);
   const CheckReport r = run_check_and_write(c, dir);

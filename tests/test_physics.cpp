@@ -34,11 +34,11 @@
 #include <string>
 #include <vector>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/physics/rheology.hpp"
 #include "ngf/scenes/scene.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/sim/simulation.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 
 using namespace ngf;
@@ -50,8 +50,8 @@ const ResultData::Field& find(const std::vector<ResultData::Field>& v, const std
     if (f.name == name) return f;
   throw std::runtime_error("result has no entry '" + name + "'");
 }
-const std::vector<double>& field(const RunOutput& r, const std::string& name) { return find(r.data.fields, name).values; }
-const std::vector<double>& series(const RunOutput& r, const std::string& name) {
+const std::vector<double>& field(const RunResult& r, const std::string& name) { return find(r.data.fields, name).values; }
+const std::vector<double>& series(const RunResult& r, const std::string& name) {
   return find(r.data.series_scalars, name).values;
 }
 
@@ -65,15 +65,15 @@ std::string list(const std::vector<double>& v) {
   return s;
 }
 
-RunOutput run(const std::string& toml, const std::vector<std::string>& overrides = {}) {
-  Case c = Case::from_string(toml, "test_physics", overrides);
-  return run_case(c);
+RunResult run(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+  const CaseConfig c = load_case_text(toml, "test_physics", overrides);
+  return Simulation(c).run();
 }
 
 // The scene a case text builds (its material, its model spec).
-SceneSetup scene_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
-  Case c = Case::from_string(toml, "test_physics", overrides);
-  return build_scene(c);
+SceneGrid scene_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+  const CaseConfig c = load_case_text(toml, "test_physics", overrides);
+  return Scene::create(c)->discretize();
 }
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
@@ -119,8 +119,8 @@ TEST(HomogeneousSteady, LocalRheologyInEveryCell) {
       t += drive == "speed" ? fmt::format("[drive]\nkind = 'speed'\nwall_speed = {}\n", num(V))
                             : fmt::format("[drive]\nkind = 'stress'\nwall_stress = {}\n", num(tau));
       const Material m = scene_of(t).spec.material;
-      const RunOutput r = run(t);
-      ASSERT_EQ(r.state, "steady");
+      const RunResult r = run(t);
+      ASSERT_EQ(r.state, EndState::steady);
       const auto &mu = field(r, "mu"), &g = field(r, "g"), &I = field(r, "I"), &Pf = field(r, "P"),
                  &gdot = field(r, "gdot");
       ASSERT_EQ(mu.size(), static_cast<std::size_t>(n));
@@ -178,8 +178,8 @@ TEST(HomogeneousTransient, FollowsExactSolutionAndConvergesWithRtol) {
                                        "[initial]\nkind = 'uniform'\ng = {}\n"
                                        "[solver]\nrtol = {}\natol = {}\nt_end = 200\noutput_times = {}\n",
                                        num(g0), num(rtol), num(rtol), list(times));
-      const RunOutput r = run(t);
-      ASSERT_EQ(r.state, "transient");
+      const RunResult r = run(t);
+      ASSERT_EQ(r.state, EndState::transient);
       ASSERT_EQ(r.data.times, times);
       const auto& snap = find(r.data.series_fields, "g").values;
       ASSERT_EQ(snap.size(), times.size() * n);
@@ -234,11 +234,11 @@ TEST(LongTimeLimit, IdaMatchesKinsol) {
   for (const auto& s : scenes) {
     SCOPED_TRACE(s.name);
     const double mu_s = scene_of(s.text).spec.material.mu_s;
-    const RunOutput st = run(s.text, {"case.mode=steady"});
-    const RunOutput tr = run(s.text, {"case.mode=transient-to-steady", "solver.polish=false", "solver.ss_tol=1e-8",
+    const RunResult st = run(s.text, {"case.mode=steady"});
+    const RunResult tr = run(s.text, {"case.mode=transient-to-steady", "solver.polish=false", "solver.ss_tol=1e-8",
                                       "solver.rtol=1e-8", "solver.ftol=1e-7"});
-    ASSERT_EQ(st.state, "steady");
-    ASSERT_EQ(tr.state, "steady");
+    ASSERT_EQ(st.state, EndState::steady);
+    ASSERT_EQ(tr.state, EndState::steady);
     const auto &ws = field(st, "w"), &wt = field(tr, "w"), &gs = field(st, "g"), &gt = field(tr, "g"),
                &mu = field(st, "mu");
     const double w_wall = std::abs(st.summary.at("w_wall").get<double>());
@@ -306,8 +306,8 @@ TEST(ChuteOnset, GrowthRateChangesSignAtHstop) {
           "[solver]\nt_end = 400\noutput_times = {}\narrest_ratio = 1e-30\nrtol = 1e-8\n",
           num(H), num(theta_deg), grids[gi], list(times));
       const Material m = scene_of(t).spec.material;
-      const RunOutput r = run(t);
-      ASSERT_EQ(r.state, "transient");
+      const RunResult r = run(t);
+      ASSERT_EQ(r.state, EndState::transient);
       ASSERT_EQ(r.data.times, times);
       const auto& mg = series(r, "max_g");
       std::vector<double> lg(mg.size());
@@ -412,8 +412,8 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
   {
     const CreepSetup c = creep_setup(50, cells_per_xi);
     const Material m = scene_of(c.text).spec.material;
-    const RunOutput r = run(c.text, {"solver.sequencing=false"});
-    ASSERT_EQ(r.state, "steady");
+    const RunResult r = run(c.text, {"solver.sequencing=false"});
+    ASSERT_EQ(r.state, EndState::steady);
     for (double v : field(r, "mu")) ASSERT_LT(v, m.mu_s);  // sub-yield everywhere
     const Decay d = decay(m, c, r.data.centres, field(r, "g"), field(r, "mu"), field(r, "I"), 10, 40);
     fmt::print("  creep L = 50 xi, dynamic: slope of ln g = {:.7f} / xi (deviation {:.2e}, O(h^2) estimate {:.2e}); "
@@ -427,11 +427,11 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
   {
     const CreepSetup c = creep_setup(30, cells_per_xi);
     const Material m = scene_of(c.text).spec.material;
-    const RunOutput r = run(c.text, {"solver.sequencing=false"});
-    ASSERT_EQ(r.state, "steady");
+    const RunResult r = run(c.text, {"solver.sequencing=false"});
+    ASSERT_EQ(r.state, EndState::steady);
     const Decay dd = decay(m, c, r.data.centres, field(r, "g"), field(r, "mu"), field(r, "I"), 5, 25);
 
-    const SceneSetup sr = scene_of(c.text, {"case.form=reduced"});
+    const SceneGrid sr = scene_of(c.text, {"case.form=reduced"});
     ASSERT_EQ(sr.spec.form, Form::reduced);
     const AntiPlaneModel reduced(sr.spec);
     KinsolOptions ko;  // ftol 1e-10, as the runner's default
@@ -439,7 +439,7 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
     ASSERT_TRUE(kr.converged) << "reduced Newton from the dynamic state: flag " << kr.flag << ", residual "
                               << kr.residual_norm;
     const Fields fr = reduced.fields(kr.y.data());
-    const Decay dr = decay(m, c, reduced.axis().centres(), fr.g, fr.mu, fr.I, 5, 25);
+    const Decay dr = decay(m, c, reduced.x_axis().centres(), fr.g, fr.mu, fr.I, 5, 25);
     fmt::print("  creep L = 30 xi: slope of ln g * xi: dynamic {:.7f}, reduced {:.7f} (rel diff {:.2e}); eps = {:.2e}\n",
                dd.slope_xi, dr.slope_xi, dd.slope_xi / dr.slope_xi - 1, dd.eps);
     EXPECT_LT(dd.eps, 1e-3);
@@ -463,7 +463,7 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
 // run), and the steady solve fails ("pseudo-transient continuation stalled").
 TEST(SubYieldCreep, DISABLED_KnownIssue_CreepWithGAtTheFixedWall) {
   const CreepSetup c = creep_setup(50, 20, "lo");
-  const RunOutput r = run(c.text, {"solver.sequencing=false"});
+  const RunResult r = run(c.text, {"solver.sequencing=false"});
   const auto& x = r.data.centres;
   std::vector<double> xs(x.size()), lg(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -478,8 +478,8 @@ TEST(SubYieldCreep, DISABLED_KnownIssue_CreepWithGAtTheFixedWall) {
 // fails falls back to the estimate. (It failed before both were added.)
 TEST(SubYieldCreep, DeepCreepWithGridSequencing) {
   const CreepSetup c = creep_setup(50, 20);
-  const RunOutput r = run(c.text);
-  EXPECT_EQ(r.state, "steady");
+  const RunResult r = run(c.text);
+  EXPECT_EQ(r.state, EndState::steady);
 }
 
 // Reduced-form Newton from the converged dynamic state on L = 50 xi fails at once (flag -15),
@@ -488,7 +488,7 @@ TEST(SubYieldCreep, DeepCreepWithGridSequencing) {
 // are smaller than that the step's mu = gdot/g is noise.
 TEST(SubYieldCreep, DISABLED_KnownIssue_ReducedCreepOn50Xi) {
   const CreepSetup c = creep_setup(50, 20);
-  const RunOutput r = run(c.text, {"solver.sequencing=false"});
+  const RunResult r = run(c.text, {"solver.sequencing=false"});
   const AntiPlaneModel reduced(scene_of(c.text, {"case.form=reduced"}).spec);
   const KinsolResult kr = kinsol_solve(reduced, r.y, KinsolOptions{});
   EXPECT_TRUE(kr.converged) << "flag " << kr.flag << ", residual " << kr.residual_norm;

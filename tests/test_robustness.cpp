@@ -27,13 +27,12 @@
 #include <string>
 #include <vector>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
 #include "ngf/errors.hpp"
 #include "ngf/model/antiplane_model.hpp"
-#include "ngf/model/antiplane_model_2d.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/scenes/split_bottom.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/sim/simulation.hpp"
 #include "ngf/solvers/ida_driver.hpp"
 
 using namespace ngf;
@@ -46,28 +45,28 @@ struct Scenario {
   std::string label;
 };
 
-RunOutput run(const Scenario& s, const std::vector<std::string>& more = {}) {
+RunResult run(const Scenario& s, const std::vector<std::string>& more = {}) {
   std::vector<std::string> sets = s.sets;
   sets.insert(sets.end(), more.begin(), more.end());
-  Case c = Case::load_file("cases/" + s.file, sets);
-  return run_case(c);
+  const CaseConfig c = load_case_file("cases/" + s.file, sets);
+  return Simulation(c).run();
 }
 
-const std::vector<double>& field(const RunOutput& r, const std::string& name) {
+const std::vector<double>& field(const RunResult& r, const std::string& name) {
   for (const auto& f : r.data.fields)
     if (f.name == name) return f.values;
   throw std::runtime_error("no field " + name);
 }
 
 // max |w_a - w_b| / w_wall and max |g_a - g_b| / max g_b
-double max_dw(const RunOutput& a, const RunOutput& b) {
+double max_dw(const RunResult& a, const RunResult& b) {
   const auto &wa = field(a, "w"), &wb = field(b, "w");
   const double ww = std::abs(b.summary.at("w_wall").get<double>());
   double m = 0.0;
   for (std::size_t k = 0; k < wa.size(); ++k) m = std::max(m, std::abs(wa[k] - wb[k]) / ww);
   return m;
 }
-double max_dg(const RunOutput& a, const RunOutput& b) {
+double max_dg(const RunResult& a, const RunResult& b) {
   const auto &ga = field(a, "g"), &gb = field(b, "g");
   const double gmax = *std::max_element(gb.begin(), gb.end());
   double m = 0.0;
@@ -75,16 +74,16 @@ double max_dg(const RunOutput& a, const RunOutput& b) {
   return m;
 }
 
-std::string path_of(const RunOutput& r) { return r.summary.at("solve_path").get<std::string>(); }
+std::string path_of(const RunResult& r) { return r.summary.at("solve_path").get<std::string>(); }
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 std::vector<std::string> uniform(double g) { return {"initial.kind=\"uniform\"", fmt::format("initial.g={:.17g}", g)}; }
 
 // The reference: the steady state from the scene's default start (the estimate).
-void expect_default_steady_state(const Scenario& s, const RunOutput& r) {
-  ASSERT_EQ(r.state, "steady") << path_of(r);
+void expect_default_steady_state(const Scenario& s, const RunResult& r) {
+  ASSERT_EQ(r.state, EndState::steady) << path_of(r);
   ASSERT_TRUE(r.converged);
-  const RunOutput ref = run(s, {"case.mode=\"steady\"", "case.form=\"dynamic\""});
+  const RunResult ref = run(s, {"case.mode=\"steady\"", "case.form=\"dynamic\""});
   ASSERT_TRUE(ref.converged);
   EXPECT_LT(max_dw(r, ref), 1e-8) << path_of(r) << " | reference: " << path_of(ref);
   EXPECT_LT(max_dg(r, ref), 1e-8) << path_of(r) << " | reference: " << path_of(ref);
@@ -114,7 +113,7 @@ TEST(SteadyFromTinyFluidity, ContinuationFromTheFirstGuessReachesTheSteadyState)
   for (const auto& [s, g] : cases) {
     SCOPED_TRACE(fmt::format("{}, uniform g = {:g} 1/s", s.label, g));
     try {
-      const RunOutput r = run(s, uniform(g));
+      const RunResult r = run(s, uniform(g));
       // the first guess itself got there (not the retry from the estimate)
       EXPECT_TRUE(contains(path_of(r), "pseudo-transient continuation")) << path_of(r);
       EXPECT_FALSE(contains(path_of(r), "estimate")) << path_of(r);
@@ -128,10 +127,10 @@ TEST(SteadyFromTinyFluidity, ContinuationFromTheFirstGuessReachesTheSteadyState)
 // The reduced form starts from the dynamic steady state, which is found from the tiny first guess.
 TEST(SteadyFromTinyFluidity, ReducedFormAsWell) {
   const Scenario s{"annular.toml", {"grid.n=20"}, "annular"};
-  const RunOutput r = run(s, {"case.form=\"reduced\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
+  const RunResult r = run(s, {"case.form=\"reduced\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
   ASSERT_TRUE(r.converged) << path_of(r);
   EXPECT_FALSE(contains(path_of(r), "estimate")) << path_of(r);
-  const RunOutput ref = run(s, {"case.form=\"reduced\""});
+  const RunResult ref = run(s, {"case.form=\"reduced\""});
   EXPECT_LT(max_dw(r, ref), 1e-8) << path_of(r);
   EXPECT_LT(max_dg(r, ref), 1e-8) << path_of(r);
 }
@@ -140,7 +139,7 @@ TEST(SteadyFromTinyFluidity, ReducedFormAsWell) {
 
 TEST(SteadyFromHugeFluidity, RetriedFromTheEstimateAndSaysSo) {
   const Scenario s{"chute.toml", {"grid.n=20"}, "chute"};
-  const RunOutput r = run(s, uniform(1e6));
+  const RunResult r = run(s, uniform(1e6));
   const std::string p = path_of(r);
   EXPECT_TRUE(contains(p, "first guess (uniform g = 1e+06 1/s) failed")) << p;
   EXPECT_TRUE(contains(p, "from the scene's estimate")) << p;
@@ -167,7 +166,7 @@ TEST(TransientFromExtremeFluidity, ConsistentStartAndTheSteadyState) {
     std::vector<std::string> sets = uniform(g);
     sets.push_back("case.mode=\"transient-to-steady\"");
     try {
-      const RunOutput r = run(s, sets);
+      const RunResult r = run(s, sets);
       EXPECT_TRUE(contains(path_of(r), "IDA to steady state")) << path_of(r);
       expect_default_steady_state(s, r);
     } catch (const std::exception& e) {
@@ -207,9 +206,9 @@ double start_residual(const DaeSystem& sys, const Consistent& c) {
 }
 
 TEST(IdaCalcIc, ConsistentValuesFromATinyFluidity) {
-  Case c = Case::load_file("cases/planar_shear_gravity.toml",
+  const CaseConfig c = load_case_file("cases/planar_shear_gravity.toml",
                            {"grid.n=20", "case.mode=\"transient\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
-  const SceneSetup scene = build_scene(c);
+  const SceneGrid scene = Scene::create(c)->discretize();
   const AntiPlaneModel model(scene.spec);
   const double t0 = scene.spec.material.t0;
   const Consistent s = consistent_start(model, scene.y0, t0);
@@ -218,7 +217,7 @@ TEST(IdaCalcIc, ConsistentValuesFromATinyFluidity) {
   ASSERT_EQ(model.residual(0.0, s.y.data(), nullptr, R.data()), 0);  // the steady residual R(y)
   model.residual_scales(scale.data());
   double rate_min = INFINITY;
-  for (int i = 0; i < model.n(); ++i) {
+  for (int i = 0; i < model.nx(); ++i) {
     const long w = AntiPlaneModel::iw(i), u = AntiPlaneModel::iu(i);
     EXPECT_EQ(s.y[u], scene.y0[u]) << "ln g is the given initial state";
     EXPECT_LT(std::abs(R[w]) / scale[w], 1e-10) << "momentum balance holds in cell " << i;
@@ -234,15 +233,15 @@ TEST(IdaCalcIc, ConsistentValuesFromATinyFluidity) {
 // rows off by 1e-3 (split-bottom cell, 20 x 10) or 4e-6 (chute, 100 cells) in the scaled norm.)
 TEST(IdaCalcIc, ConsistentToRoundOffFromTheDefaultStart) {
   {
-    Case c = Case::load_file("cases/chute.toml", {"grid.n=100", "case.mode=\"transient\""});
-    const SceneSetup scene = build_scene(c);
+    const CaseConfig c = load_case_file("cases/chute.toml", {"grid.n=100", "case.mode=\"transient\""});
+    const SceneGrid scene = Scene::create(c)->discretize();
     const AntiPlaneModel model(scene.spec);
     EXPECT_LT(start_residual(model, consistent_start(model, scene.y0, scene.spec.material.t0)), 1e-12) << "chute";
   }
   {
-    Case c = Case::load_file("cases/split_bottom.toml", {"grid.nr=20", "grid.nz=10", "case.mode=\"transient\""});
-    const SplitBottomSetup setup = build_split_bottom(c);
-    const AntiPlaneModel2D model(setup.spec);
+    const CaseConfig c = load_case_file("cases/split_bottom.toml", {"grid.nr=20", "grid.nz=10", "case.mode=\"transient\""});
+    const SceneGrid setup = Scene::create(c)->discretize();
+    const AntiPlaneModel model(setup.spec);
     EXPECT_LT(start_residual(model, consistent_start(model, setup.y0, setup.spec.material.t0)), 1e-10)
         << "split-bottom cell";
   }
@@ -264,12 +263,12 @@ TEST(IdaCalcIc, DerivativeCoefficientsAreThoseOfTheResidual) {
       }
     }
   };
-  Case c1 = Case::load_file("cases/chute.toml", {"grid.n=12", "material.t0=3.5"});
-  const SceneSetup s1 = build_scene(c1);
+  const CaseConfig c1 = load_case_file("cases/chute.toml", {"grid.n=12", "material.t0=3.5"});
+  const SceneGrid s1 = Scene::create(c1)->discretize();
   check(AntiPlaneModel(s1.spec), s1.y0);
-  Case c2 = Case::load_file("cases/split_bottom.toml", {"grid.nr=8", "grid.nz=4", "material.t0=0.25"});
-  const SplitBottomSetup s2 = build_split_bottom(c2);
-  const AntiPlaneModel2D m2(s2.spec);
+  const CaseConfig c2 = load_case_file("cases/split_bottom.toml", {"grid.nr=8", "grid.nz=4", "material.t0=0.25"});
+  const SceneGrid s2 = Scene::create(c2)->discretize();
+  const AntiPlaneModel m2(s2.spec);
   check(m2, s2.y0);
 }
 
@@ -299,7 +298,7 @@ TEST(BelowFlowOnset, SteadySolveFromATinyFluiditySaysWhyThereIsNoFlow) {
     }
   }
   // in time the same thin chute arrests
-  const RunOutput t = run(items[0].s, {"case.mode=\"transient-to-steady\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
-  EXPECT_EQ(t.state, "arrested");
+  const RunResult t = run(items[0].s, {"case.mode=\"transient-to-steady\"", "initial.kind=\"uniform\"", "initial.g=1e-12"});
+  EXPECT_EQ(t.state, EndState::arrested);
   EXPECT_FALSE(t.converged);
 }

@@ -14,20 +14,20 @@
 
 #include <cmath>
 
-#include "ngf/config/case.hpp"
+#include "ngf/config/config.hpp"
 #include "ngf/scenes/split_bottom.hpp"
-#include "ngf/sim/runner.hpp"
+#include "ngf/sim/simulation.hpp"
 
 using namespace ngf;
 
 namespace {
 
-RunOutput run(const std::vector<std::string>& sets) {
-  Case c = Case::from_string("[case]\nscene = 'split_bottom'\n", "sbsc_test", sets);
-  return run_case(c);
+RunResult run(const std::vector<std::string>& sets) {
+  const CaseConfig c = load_case_text("[case]\nscene = 'split_bottom'\n", "sbsc_test", sets);
+  return Simulation(c).run();
 }
 
-double probe(const RunOutput& r, std::size_t k) { return r.summary["probes"][k]["w_norm"].get<double>(); }
+double probe(const RunResult& r, std::size_t k) { return r.summary["probes"][k]["w_norm"].get<double>(); }
 
 bool is_null(const nlohmann::json& v) { return v.is_null(); }
 
@@ -37,7 +37,7 @@ TEST(SplitBottom, ShallowLayersShearUpToTheSurface) {
   for (double H : {0.015, 0.020, 0.028}) {
     SCOPED_TRACE(fmt::format("H = {} m", H));
     // probe (0.5 R_S, 0.999 H): just below the free surface
-    const RunOutput r = run({fmt::format("geometry.H={}", H), "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999,0.8,0.5]"});
+    const RunResult r = run({fmt::format("geometry.H={}", H), "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999,0.8,0.5]"});
     ASSERT_TRUE(r.converged);
     EXPECT_GT(probe(r, 0), 0.5) << "the surface above r = 0.5 R_S should rotate with the disk";
     EXPECT_TRUE(is_null(r.summary["dome_height_m"]["r_0.5R_S"])) << r.summary["dome_height_m"].dump();
@@ -49,8 +49,8 @@ TEST(SplitBottom, ShallowLayersShearUpToTheSurface) {
 }
 
 TEST(SplitBottom, DeepLayerClosesIntoADomeLowerUnderConfinement) {
-  const RunOutput free = run({"geometry.H=0.05", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
-  const RunOutput conf = run({"geometry.H=0.05", "pressure.P_top=240.7", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
+  const RunResult free = run({"geometry.H=0.05", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
+  const RunResult conf = run({"geometry.H=0.05", "pressure.P_top=240.7", "grid.nr=60", "grid.nz=30", "output.probes=[0.5,0.999]"});
   ASSERT_TRUE(free.converged && conf.converged);
   EXPECT_LT(probe(free, 0), 0.5) << "above the dome the surface is (nearly) still";
   const auto& d_free = free.summary["dome_height_m"]["r_0.5R_S"];
@@ -64,8 +64,8 @@ TEST(SplitBottom, DeepLayerClosesIntoADomeLowerUnderConfinement) {
 }
 
 TEST(SplitBottom, SmallerAGivesANarrowerBand) {
-  const RunOutput a04 = run({"geometry.H=0.02", "grid.nr=80", "grid.nz=40"});
-  const RunOutput a01 = run({"geometry.H=0.02", "material.A=0.1", "grid.nr=80", "grid.nz=40"});
+  const RunResult a04 = run({"geometry.H=0.02", "grid.nr=80", "grid.nz=40"});
+  const RunResult a01 = run({"geometry.H=0.02", "material.A=0.1", "grid.nr=80", "grid.nz=40"});
   ASSERT_TRUE(a04.converged && a01.converged);
   const double d04 = a04.summary["band_fit"]["delta_m"].get<double>();
   const double d01 = a01.summary["band_fit"]["delta_m"].get<double>();
@@ -75,7 +75,7 @@ TEST(SplitBottom, SmallerAGivesANarrowerBand) {
 
 TEST(SplitBottom, TorquesBalance) {
   for (const char* H : {"geometry.H=0.02", "geometry.H=0.05"}) {
-    const RunOutput r = run({H, "grid.nr=48", "grid.nz=24", "solver.ftol=1e-12"});
+    const RunResult r = run({H, "grid.nr=48", "grid.nz=24", "solver.ftol=1e-12"});
     ASSERT_TRUE(r.converged);
     const double td = r.summary["torque_drive_Nm"].get<double>(), ts = r.summary["torque_still_Nm"].get<double>();
     EXPECT_GT(td, 0.0);
@@ -87,7 +87,7 @@ TEST(SplitBottom, TorquesBalance) {
 
 TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
   // three grids refined by 2 with the same smooth stretching: e_k = |q_k - q_{k+1}|, p = log2(e_0/e_1)
-  std::vector<RunOutput> runs;
+  std::vector<RunResult> runs;
   for (int k = 0; k < 3; ++k) {
     const int nr = 30 << k, nz = 15 << k;
     runs.push_back(run({"geometry.H=0.031", fmt::format("grid.nr={}", nr), fmt::format("grid.nz={}", nz), "solver.ftol=1e-12"}));
@@ -98,7 +98,7 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
     return std::log2(e0 / e1);
   };
   for (std::size_t k = 0; k < 4; ++k) {
-    const double p = order([&](const RunOutput& r) { return probe(r, k); });
+    const double p = order([&](const RunResult& r) { return probe(r, k); });
     fmt::print("  probe {}: {:.6f} {:.6f} {:.6f}  observed order {:.2f}\n", k, probe(runs[0], k), probe(runs[1], k),
                probe(runs[2], k), p);
     EXPECT_GT(p, 1.0) << "probe " << k;
@@ -114,7 +114,7 @@ TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
   auto torques = [&](const char* profile) {
     std::vector<double> t;
     for (int k = 0; k < 3; ++k) {
-      const RunOutput r = run({"geometry.H=0.031", fmt::format("geometry.split_profile=\"{}\"", profile), "grid.r_beta=6",
+      const RunResult r = run({"geometry.H=0.031", fmt::format("geometry.split_profile=\"{}\"", profile), "grid.r_beta=6",
                                "grid.z_beta=3", fmt::format("grid.nr={}", 60 << k), fmt::format("grid.nz={}", 30 << k),
                                "solver.ftol=1e-12"});
       EXPECT_TRUE(r.converged);
@@ -137,7 +137,7 @@ TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
 TEST(SplitBottom, SmoothRampTorqueConverges) {
   std::vector<double> t;
   for (int k = 0; k < 3; ++k) {
-    const RunOutput r = run({"geometry.H=0.031", "geometry.split_width=0.01", "geometry.split_profile=\"smooth\"",
+    const RunResult r = run({"geometry.H=0.031", "geometry.split_width=0.01", "geometry.split_profile=\"smooth\"",
                              "grid.r_beta=0", "grid.z_beta=0", fmt::format("grid.nr={}", 30 << k),
                              fmt::format("grid.nz={}", 15 << k), "solver.ftol=1e-12"});
     ASSERT_TRUE(r.converged);
@@ -155,9 +155,9 @@ TEST(SplitBottom, StartUpReachesTheDirectSteadyState) {
   const std::vector<std::string> grid = {"geometry.H=0.02", "grid.nr=30", "grid.nz=15", "solver.ftol=1e-11"};
   std::vector<std::string> t = grid;
   t.push_back("case.mode=\"transient-to-steady\"");
-  const RunOutput tr = run(t);
-  const RunOutput st = run(grid);
-  ASSERT_EQ(tr.state, "steady");
+  const RunResult tr = run(t);
+  const RunResult st = run(grid);
+  ASSERT_EQ(tr.state, EndState::steady);
   ASSERT_TRUE(tr.converged && st.converged);
   const auto& times = tr.data.times;
   ASSERT_GT(times.size(), 5u);

@@ -91,6 +91,10 @@ int cmd_bench(Options o) {
 }
 
 int cmd_run(const Options& o, Target& t) {
+  // Before the case is loaded its target is the file's: a case that fails its checks still
+  // removes the results of an earlier run of the same case (the failure is recorded there).
+  t.name = o.case_path.empty() ? "default_annular" : std::filesystem::path(o.case_path).stem().string();
+  t.dir = !o.out_dir.empty() ? o.out_dir : "out/" + t.name;
   const ngf::CaseConfig c = load(o);
   t.name = c.name;
   t.dir = !o.out_dir.empty() ? o.out_dir : !c.output.dir.empty() ? c.output.dir : "out/" + c.name;

@@ -12,10 +12,10 @@ namespace {
 
 class Annular final : public detail::ColumnScene {
  public:
-  explicit Annular(const CaseConfig& c) : ColumnScene(c, layout(c)) {}
+  explicit Annular(const CaseConfig& c) : ColumnScene(c, make_layout(c)) {}
 
  private:
-  static detail::ColumnLayout layout(const CaseConfig& c) {
+  static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::axisymmetric;
     l.lo = c.geometry.R_i;

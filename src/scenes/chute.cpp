@@ -16,7 +16,7 @@ namespace {
 
 class Chute final : public detail::ColumnScene {
  public:
-  explicit Chute(const CaseConfig& c) : ColumnScene(c, layout(c)) {}
+  explicit Chute(const CaseConfig& c) : ColumnScene(c, make_layout(c)) {}
 
  private:
   double tan_theta() const { return std::tan(c_.geometry.theta_deg * std::numbers::pi / 180.0); }
@@ -50,7 +50,7 @@ class Chute final : public detail::ColumnScene {
     return "# tan(theta) <= mu_s: no flow at any thickness\n";
   }
 
-  static detail::ColumnLayout layout(const CaseConfig& c) {
+  static detail::ColumnLayout make_layout(const CaseConfig& c) {
     const Material& m = c.material;
     const double theta = c.geometry.theta_deg * std::numbers::pi / 180.0;
     detail::ColumnLayout l;

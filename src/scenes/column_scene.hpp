@@ -33,6 +33,7 @@ class ColumnScene : public Scene {
  public:
   GridSize grid() const override { return {c_.grid.n, 0}; }
   std::optional<GridSize> coarser(const GridSize& g) const override;
+  using Scene::discretize;
   SceneGrid discretize(const GridSize& g, Form form) const override;
   std::string w_name() const override { return layout_.w_name; }
   std::string w_unit() const override { return layout_.w_unit; }

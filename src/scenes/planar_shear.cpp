@@ -10,10 +10,10 @@ namespace {
 
 class PlanarShear final : public detail::ColumnScene {
  public:
-  explicit PlanarShear(const CaseConfig& c) : ColumnScene(c, layout(c)) {}
+  explicit PlanarShear(const CaseConfig& c) : ColumnScene(c, make_layout(c)) {}
 
  private:
-  static detail::ColumnLayout layout(const CaseConfig& c) {
+  static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::planar;
     l.lo = 0.0;

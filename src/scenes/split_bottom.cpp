@@ -44,6 +44,7 @@ class SplitBottom final : public Scene {
     if (!c_.solver.sequencing || g.nx < 32 || g.ny < 16) return std::nullopt;
     return GridSize{g.nx / 2, g.ny / 2};
   }
+  using Scene::discretize;
   SceneGrid discretize(const GridSize& g, Form form) const override;
   std::string w_name() const override { return "omega"; }
   std::string w_unit() const override { return "rad/s"; }

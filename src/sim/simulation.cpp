@@ -216,7 +216,8 @@ void Simulation::solve_steady() {
 
 void Simulation::solve_transient() {
   const IdaOptions iopt = ida_options(c_);
-  const TimeLoop loop{*model_, *scene_, c_.material.t0, iopt.t_end};
+  // the observers keep a pointer to the loop until the result is collected
+  loop_ = std::make_unique<TimeLoop>(TimeLoop{*model_, *scene_, c_.material.t0, iopt.t_end});
   auto arrest = std::make_shared<ArrestGuard>(arrest_log_g_);
   auto detector = std::make_shared<SteadyDetector>(c_.solver.ss_tol);
   std::vector<std::shared_ptr<Observer>> obs{arrest};
@@ -226,7 +227,7 @@ void Simulation::solve_transient() {
   if (progress_) obs.push_back(std::make_shared<ProgressReporter>());
   obs.insert(obs.end(), observers_.begin(), observers_.end());
   observers_ = obs;
-  for (auto& o : observers_) o->begin(loop);
+  for (auto& o : observers_) o->begin(*loop_);
   auto on_output = [&](double t, const double* y, const double* yp) {
     for (auto& o : observers_) o->at_output(t, y, yp);
   };

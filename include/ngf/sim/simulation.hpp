@@ -87,6 +87,7 @@ class Simulation {
   std::unique_ptr<AntiPlaneModel> coarse_model_;  // the last coarser sequencing level (Richardson)
   std::vector<double> coarse_y_;
   std::vector<std::shared_ptr<Observer>> observers_;
+  std::unique_ptr<TimeLoop> loop_;
   std::vector<double> y0_, y_, y_ida_;
   bool y0_given_ = false, progress_ = false;
   bool set_up_ = false, solved_ = false, verified_ = false;
