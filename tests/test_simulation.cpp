@@ -134,14 +134,17 @@ TEST(Simulation, ArrestGuardStopsACollapsingRun) {
 }
 
 TEST(Simulation, RestartsFromAGivenState) {
-  Simulation first(small("annular"));
+  Simulation first(small("annular", {"grid.n=400"}));
   const RunResult a = first.run();
-  // from the steady state itself, a steady solve needs no correction
-  Simulation again(small("annular", {"solver.sequencing=false"}));
+  // from the steady state itself, a steady solve needs no correction (and no coarser levels)
+  Simulation again(small("annular", {"grid.n=400"}));
   again.set_initial_state(a.y);
   const RunResult b = again.run();
-  for (std::size_t k = 0; k < a.y.size(); ++k) EXPECT_NEAR(b.y[k], a.y[k], 1e-9 * (1.0 + std::abs(a.y[k])));
+  // both are verified steady states (scaled residual <= ftol = 1e-10): they may differ by ftol
+  // times the condition of the Jacobian, measured at about 1e-8 in ln g (BENCHMARKS.md)
+  for (std::size_t k = 0; k < a.y.size(); ++k) EXPECT_NEAR(b.y[k], a.y[k], 1e-7 * (1.0 + std::abs(a.y[k])));
   EXPECT_LE(b.summary["stats"]["kinsol"]["newton_iters"].get<long>(), 2);
+  EXPECT_EQ(b.summary["solve_path"].get<std::string>().find("100 cells"), std::string::npos) << b.summary["solve_path"];
 }
 
 TEST(Simulation, ProgressReporterPrints) {

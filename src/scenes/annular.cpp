@@ -20,17 +20,12 @@ class Annular final : public detail::ColumnScene {
     l.geometry = Geometry::axisymmetric;
     l.lo = c.geometry.R_i;
     l.hi = c.geometry.R_o;
-    l.coordinate = "r";
-    l.w_name = "omega";
-    l.w_unit = "rad/s";
     l.w_hi = {VelocityBC::velocity, 0.0};
     const double Ri = c.geometry.R_i;
     l.w_lo = c.drive.kind == DriveKind::speed
                  ? VelocityBC{VelocityBC::velocity, c.drive.inner_speed}
                  : VelocityBC{VelocityBC::traction, c.drive.inner_torque / (2.0 * std::numbers::pi * Ri * Ri)};
     l.drive_side = 0;
-    l.g_lo = detail::fluidity_bc(c.fluidity.bc_lo, c.fluidity.g_lo);
-    l.g_hi = detail::fluidity_bc(c.fluidity.bc_hi, c.fluidity.g_hi);
     return l;
   }
 };

@@ -57,16 +57,11 @@ class Chute final : public detail::ColumnScene {
     l.geometry = Geometry::planar;
     l.lo = 0.0;
     l.hi = c.geometry.H;
-    l.coordinate = "y";
-    l.w_name = "v_x";
-    l.w_unit = "m/s";
     l.G_n = c.G * std::cos(theta);
     l.body_force = m.phi * m.drho * c.G * std::sin(theta);
     l.w_lo = {VelocityBC::velocity, 0.0};
     l.w_hi = {VelocityBC::free, 0.0};
     l.drive_side = 0;
-    l.g_lo = detail::fluidity_bc(c.fluidity.bc_lo, c.fluidity.g_lo);
-    l.g_hi = detail::fluidity_bc(c.fluidity.bc_hi, c.fluidity.g_hi);
     return l;
   }
 };

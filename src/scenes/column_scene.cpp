@@ -45,7 +45,16 @@ std::vector<double> creep_estimate(const Material& mat, const Axis& axis, const 
 
 }  // namespace
 
-ColumnScene::ColumnScene(CaseConfig c, ColumnLayout layout) : Scene(std::move(c)), layout_(std::move(layout)) {}
+// What every 1D scene takes from the case and its geometry alike: the fluidity conditions of
+// its two walls, and the name and unit of the velocity unknown.
+ColumnScene::ColumnScene(CaseConfig c, ColumnLayout layout) : Scene(std::move(c)), layout_(std::move(layout)) {
+  const bool axi = layout_.geometry == Geometry::axisymmetric;
+  layout_.coordinate = axi ? "r" : "y";
+  layout_.w_name = axi ? "omega" : "v_x";
+  layout_.w_unit = axi ? "rad/s" : "m/s";
+  layout_.g_lo = fluidity_bc(c_.fluidity.bc_lo, c_.fluidity.g_lo);
+  layout_.g_hi = fluidity_bc(c_.fluidity.bc_hi, c_.fluidity.g_hi);
+}
 
 // Sequencing: a 4 times coarser grid while the grid has more than 100 cells.
 std::optional<GridSize> ColumnScene::coarser(const GridSize& g) const {

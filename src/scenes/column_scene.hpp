@@ -11,14 +11,15 @@
 
 namespace ngf::detail {
 
-// The walls and loads of a 1D scene, independent of the grid.
+// The walls and loads of a 1D scene, independent of the grid. A scene sets the geometry, the
+// domain, the velocity conditions and the loads; ColumnScene fills in the rest from the case.
 struct ColumnLayout {
   Geometry geometry = Geometry::planar;
   double lo = 0.0, hi = 1.0;     // domain (m)
+  VelocityBC w_lo, w_hi;
   std::string coordinate;        // "y" or "r"
   std::string w_name, w_unit;    // "v_x" m/s or "omega" rad/s
-  VelocityBC w_lo, w_hi;
-  FluidityBC g_lo, g_hi;
+  FluidityBC g_lo, g_hi;         // from fluidity.bc_lo/hi
   double G_n = 0.0;              // gravity loading P (normal to the layer; 0: none) (m/s^2)
   double body_force = 0.0;       // momentum source per volume (N/m^3)
   int drive_side = 1;            // wall whose traction/torque is reported (0 low, 1 high)

@@ -18,16 +18,11 @@ class PlanarShear final : public detail::ColumnScene {
     l.geometry = Geometry::planar;
     l.lo = 0.0;
     l.hi = c.geometry.L;
-    l.coordinate = "y";
-    l.w_name = "v_x";
-    l.w_unit = "m/s";
     l.w_lo = {VelocityBC::velocity, 0.0};
     l.w_hi = c.drive.kind == DriveKind::speed ? VelocityBC{VelocityBC::velocity, c.drive.wall_speed}
                                               : VelocityBC{VelocityBC::traction, c.drive.wall_stress};
     l.G_n = c.pressure.gravity ? c.G : 0.0;
     l.drive_side = 1;
-    l.g_lo = detail::fluidity_bc(c.fluidity.bc_lo, c.fluidity.g_lo);
-    l.g_hi = detail::fluidity_bc(c.fluidity.bc_hi, c.fluidity.g_hi);
     return l;
   }
 };

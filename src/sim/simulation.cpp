@@ -73,7 +73,7 @@ KinsolResult finish_level(const DaeSystem& sys, const std::vector<double>& start
     } else {
       // A given first guess far from the steady state (a uniform g decades off) can fail where
       // the scene's estimate, built from the local rheology, does not: retry from it, and say so.
-      if (!automatic || sg.initial_desc == "estimate") throw;
+      if (!automatic || sg.y0_is_estimate) throw;
       try {
         r = steady_solve(sys, sg.y_estimate, kopt, t0, &here);
       } catch (const SolverError& again) {
@@ -191,13 +191,20 @@ void Simulation::solve_steady() {
       r.stats += rd.r.stats;
       path_ = fmt::format("dynamic form: {}; reduced form from it: {}", rd.path, red_path);
     } else {
-      SceneGrid sg = *grid_;
-      sg.y0 = y0_;
-      Sequenced s = steady_sequenced(grid_->size, c_.form, sg, *model_);
-      r = std::move(s.r);
-      path_ = s.path;
-      coarse_model_ = std::move(s.coarse_model);
-      coarse_y_ = std::move(s.coarse_y);
+      if (y0_given_) {
+        // a given state (a restart) is its own first guess: no coarser levels before it
+        SceneGrid sg = *grid_;
+        sg.y0 = y0_;
+        sg.initial_desc = "the given state";
+        sg.y0_is_estimate = false;
+        r = finish_level(*model_, y0_, sg, kopt_, c_.material.t0, "", SolverStats{}, path_);
+      } else {
+        Sequenced s = steady_sequenced(grid_->size, c_.form, *grid_, *model_);
+        r = std::move(s.r);
+        path_ = s.path;
+        coarse_model_ = std::move(s.coarse_model);
+        coarse_y_ = std::move(s.coarse_y);
+      }
     }
   } catch (const SolverError& e) {
     if (std::string_view(e.what()).starts_with("no flowing steady state"))

@@ -33,6 +33,7 @@ struct SceneGrid {
   std::vector<double> y0;          // initial state of a transient, first guess of a steady solve
   std::vector<double> y_estimate;  // the scene's own estimate (= y0 unless initial.kind = uniform)
   std::string initial_desc;        // what y0 is, for the solve path ("estimate", "uniform g = ...")
+  bool y0_is_estimate = true;      // y0 is the scene's estimate (not a uniform or given state)
 };
 
 // A named scalar of a state, with its unit (a time-series entry of a transient).
@@ -96,6 +97,7 @@ class Scene {
     if (uniform_start()) {
       s.y0 = uniform(s.initial_g);
       s.initial_desc = uniform_desc(s.initial_g);
+      s.y0_is_estimate = false;
     } else {
       s.y0 = s.y_estimate;
       s.initial_desc = "estimate";
