@@ -1,9 +1,9 @@
 # One helper registers a test executable with its CTest label; every test links the support
-# library (tests/support: the finite-difference Jacobian check, manufactured solutions).
+# library (tests/support: the finite-difference Jacobian check, manufactured solutions, shipped cases shrunk).
 include(GoogleTest)
 find_package(GTest REQUIRED)
 
-add_library(ngf_test_support STATIC support/jacobian_check.cpp support/mms.cpp)
+add_library(ngf_test_support STATIC support/jacobian_check.cpp support/mms.cpp support/cases.cpp)
 target_include_directories(ngf_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ngf_test_support PUBLIC ngf_core GTest::gtest)
 target_compile_options(ngf_test_support PRIVATE -Wall -Wextra)

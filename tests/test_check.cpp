@@ -15,6 +15,7 @@
 
 #include "ngf/config/config.hpp"
 #include "ngf/studies/check.hpp"
+#include "support/cases.hpp"
 #include "ngf/sim/simulation.hpp"
 
 using namespace ngf;
@@ -128,18 +129,11 @@ TEST(Check, SubYieldCreepSameDecayLength) {
 }
 
 TEST(Check, EveryShippedCaseIdaAgreesWithKinsol) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator("cases"))
-    if (e.path().extension() == ".toml") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
+  const auto files = test::shipped_cases();
   ASSERT_FALSE(files.empty());
   for (const auto& f : files) {
     SCOPED_TRACE(f.string());
-    const CaseConfig probe = load_case_file(f.string());
-    const std::vector<std::string> shrink =
-        is_2d(probe.scene) ? std::vector<std::string>{"grid.nr=32", "grid.nz=16"}
-                                        : std::vector<std::string>{"grid.n=60"};
-    const CaseConfig c = load_case_file(f.string(), shrink);
+    const CaseConfig c = test::load_shrunk(f);
     const CheckReport r = run_check(c);
     std::cout << r.text;
     for (const auto& s : r.json["stages"]) EXPECT_TRUE(s["ok"].get<bool>()) << s.dump();

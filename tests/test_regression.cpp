@@ -15,14 +15,12 @@
 #include "ngf/config/config.hpp"
 #include "ngf/sim/simulation.hpp"
 #include "ngf/version.hpp"
+#include "support/cases.hpp"
 
 using namespace ngf;
 namespace fs = std::filesystem;
 
 namespace {
-
-const std::vector<std::string> shrink_1d = {"grid.n=60"};
-const std::vector<std::string> shrink_2d = {"grid.nr=32", "grid.nz=16"};
 
 // The scalars compared: flat name -> value (numbers only; a null, e.g. no dome crossing, is
 // recorded as the string "null" elsewhere and compared as such).
@@ -44,14 +42,6 @@ std::map<std::string, double> scalars(const nlohmann::json& s) {
   return out;
 }
 
-std::vector<fs::path> shipped_cases() {
-  std::vector<fs::path> v;
-  for (const auto& e : fs::directory_iterator("cases"))
-    if (e.path().extension() == ".toml") v.push_back(e.path());
-  std::sort(v.begin(), v.end());
-  return v;
-}
-
 // One regression member: a shipped case (a series contributes every member), shrunk.
 struct Member {
   fs::path path;
@@ -61,9 +51,9 @@ struct Member {
 
 std::vector<Member> members() {
   std::vector<Member> out;
-  for (const auto& path : shipped_cases()) {
+  for (const auto& path : test::shipped_cases()) {
     const CaseConfig probe = load_case_file(path.string());
-    const auto& shrink = is_2d(probe.scene) ? shrink_2d : shrink_1d;
+    const std::vector<std::string> shrink = test::shrink(probe.scene);
     if (!probe.is_series()) {
       out.push_back({path, shrink, shrink, probe.name});
       continue;
