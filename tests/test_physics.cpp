@@ -1,4 +1,4 @@
-// Physics checks of the NGF simulator against exact or asymptotic results (model.md).
+// Physics checks of the NGF simulator against exact or asymptotic results (docs/model.md).
 //
 // Each case is written as case text and run through Case::from_string -> run_case, so the
 // scene recipes, the case schema and the runner glue are exercised as well. The model and the

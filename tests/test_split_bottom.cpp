@@ -107,7 +107,7 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
 
 // Torque convergence with split_width = d. With the C1 profile (geometry.split_profile =
 // "smooth") and cells clustered at the split (r_beta = 6) and the bottom (z_beta = 3) the torque
-// converges faster than first order (measured 1.55). The linear fall of model.md has kinks at
+// converges faster than first order (measured 1.55). The linear fall of docs/model.md has kinks at
 // R_S +- w/2 where the wall stress is log-singular; its torque changes by 5e-4 and 1e-4
 // (relative) on these grids but not monotonically, so no order is asserted for it (printed).
 TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {

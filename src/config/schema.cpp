@@ -200,7 +200,7 @@ std::vector<Entry> make_schema() {
        "0: the sharp split (stress singular there: velocities converge with the grid, the torque does not)", sbsc, {}, {},
        number_or_auto(FIELD(geometry.split_width))},
       {"geometry.split_profile", Type::string, std::string("linear"), "",
-       "shape of the fall of the bottom speed over the split: linear (model.md) or smooth (3s^2 - 2s^3, C1: "
+       "shape of the fall of the bottom speed over the split: linear (docs/model.md) or smooth (3s^2 - 2s^3, C1: "
        "no kinks, so the wall stress stays bounded and the torque converges at second order)", sbsc,
        {"linear", "smooth"}, {}, choice(FIELD(geometry.split_profile), split_profile_names())},
       {"drive.omega0", Type::number, 0.02, "rad/s", "angular speed of the disk and shaft", sbsc, {}, {}, number(FIELD(drive.omega0))},

@@ -12,7 +12,7 @@ bool Material::preset(const std::string& name, Material& out) {
     return true;
   }
   if (name == "glass_beads") {
-    // Values of the public Abaqus implementation of Henann and Kamrin (model.md section 3).
+    // Values of the public Abaqus implementation of Henann and Kamrin (docs/model.md section 3).
     out = Material{};
     out.mu_s = 0.3819;
     out.b = 0.9377;

@@ -21,7 +21,7 @@ struct Material {
   double phi = 0.64;     // solid fraction (1)
   double t0 = 1.0;       // fluidity time scale (s)
 
-  // Named parameter sets of model.md section 3; returns false if the name is unknown.
+  // Named parameter sets of docs/model.md section 3; returns false if the name is unknown.
   static bool preset(const std::string& name, Material& out);
 };
 
