@@ -76,6 +76,7 @@ FaceGrid::FaceGrid(Geometry geometry, const AxisSpec& x, const std::optional<Axi
 
 void FaceGrid::add_face(Face f, int slot_lo, int slot_hi) {
   f.h = f.dL + f.dR;
+  f.ag_h = f.ag / f.h;
   const int id = static_cast<int>(faces_.size());
   if (f.L >= 0) cell_faces_[f.L][slot_hi] = id;
   if (f.R >= 0) cell_faces_[f.R][slot_lo] = id;

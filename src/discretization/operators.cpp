@@ -7,24 +7,23 @@ LaplacianRow laplacian_over_g(const FaceGrid& grid, const std::vector<FluidityBC
   LaplacianRow L;
   const auto& faces = grid.faces();
   const auto& cf = grid.cell_faces(c);
-  const double V = grid.fluidity_volume(c);
+  // divisions only once per cell: the residual and the Jacobian call this for every cell
+  const double inv_V = 1.0 / grid.fluidity_volume(c), inv_g = 1.0 / g[c];
   for (int k = 0; k < grid.faces_per_cell(); ++k) {
     const Face& F = faces[cf[k]];
     double ratio;  // g across the face over g_c
     if (F.interior()) {
-      ratio = g[F.other(c)] / g[c];
-      const double d = F.ag * ratio / F.h / V;
-      L.d_nb[k] = d;
-      L.d_self -= d;
+      ratio = g[F.other(c)] * inv_g;
+      L.d_nb[k] = F.ag_h * ratio * inv_V;
     } else if (gbc[F.bnd].kind == FluidityBC::dirichlet) {
-      ratio = gbc[F.bnd].value / g[c];
-      L.d_self -= F.ag * ratio / F.h / V;
+      ratio = gbc[F.bnd].value * inv_g;
     } else {
       continue;  // zero flux
     }
-    L.value += F.ag * (ratio - 1.0) / F.h;
+    L.d_self -= F.ag_h * ratio * inv_V;
+    L.value += F.ag_h * (ratio - 1.0);
   }
-  L.value /= V;
+  L.value *= inv_V;
   return L;
 }
 
@@ -34,7 +33,7 @@ double laplacian_diagonal(const FaceGrid& grid, const std::vector<FluidityBC>& g
   const auto& cf = grid.cell_faces(c);
   for (int k = 0; k < grid.faces_per_cell(); ++k) {
     const Face& F = faces[cf[k]];
-    if (F.interior() || gbc[F.bnd].kind == FluidityBC::dirichlet) diag += F.ag / F.h;
+    if (F.interior() || gbc[F.bnd].kind == FluidityBC::dirichlet) diag += F.ag_h;
   }
   return diag / grid.fluidity_volume(c);
 }

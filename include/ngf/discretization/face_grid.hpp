@@ -20,6 +20,7 @@ struct Face {
   double trac = 0;        // traction factor: x faces r_f^2 dy (dy), y faces int r^2 dr (dx)
   double dL = 0, dR = 0;  // distances from the centres of L and R to the face (0 on a missing side)
   double h = 0;           // dL + dR: centre to centre, or centre to wall on a boundary face
+  double ag_h = 0;        // ag / h: the face coefficient of the fluidity Laplacian
   int bnd = -1;           // boundary faces: index into the flattened boundary data (FaceGrid::flatten)
   bool interior() const { return L >= 0 && R >= 0; }
   int other(int c) const { return L == c ? R : L; }  // the cell across the face from c (-1: outside)
