@@ -14,14 +14,19 @@ FaceGrid::FaceGrid(Geometry geometry, const AxisSpec& x, const std::optional<Axi
   const auto& yf = ay_.faces();
   const auto& xc = ax_.centres();
   const auto& yc = ay_.centres();
-  // integrals over a cell's r-extent: int r dr, int r^2 dr, int r^3 dr (or dx in the planar case)
-  auto rint = [&](int i, int k) {
+  // integrals over the r-extent of column i, int r^k dr for k = 1, 2, 3 (dx in the planar case),
+  // once per column: the y faces of every row use them; a 1D grid needs k = 1 only (the volume),
+  // and (b^2 - a^2)/2 spares it the pow calls
+  std::vector<std::array<double, 4>> r_int(nx_);
+  for (int i = 0; i < nx_; ++i) {
     const double a = xf[i], b = xf[i + 1];
-    if (!axi) return b - a;
-    return (std::pow(b, k + 1) - std::pow(a, k + 1)) / (k + 1);
-  };
+    r_int[i][1] = axi ? 0.5 * (b * b - a * a) : b - a;
+    for (int k = 2; k <= 3 && !one_d_; ++k) r_int[i][k] = axi ? (std::pow(b, k + 1) - std::pow(a, k + 1)) / (k + 1) : b - a;
+  }
+  auto rint = [&](int i, int k) { return r_int[i][k]; };
   cell_faces_.assign(cells(), {-1, -1, -1, -1});
   bface_.assign(2 * ny_ + (one_d_ ? 0 : 2 * nx_), -1);
+  faces_.reserve((nx_ + 1) * ny_ + (one_d_ ? 0 : nx_ * (ny_ + 1)));
   // x faces: factors r_f^3 dy, r_f dy, r_f^2 dy (or dy)
   for (int j = 0; j < ny_; ++j) {
     const double dy = yf[j + 1] - yf[j];
@@ -70,7 +75,7 @@ FaceGrid::FaceGrid(Geometry geometry, const AxisSpec& x, const std::optional<Axi
       Vm_[c] = dx * dy;
       const double r = xc[i];
       sx_[c] = 1.0 / (2.0 * (axi ? r * r : 1.0) * dy);
-      sy_[c] = (axi ? r : 1.0) / (2.0 * rint(i, 3));
+      sy_[c] = one_d_ ? 0.0 : (axi ? r : 1.0) / (2.0 * rint(i, 3));
     }
 }
 

@@ -5,28 +5,35 @@
 
 namespace ngf {
 
-double interpolate(const std::vector<double>& x, const std::vector<double>& f, double xq, bool extrapolate) {
-  if (!extrapolate && xq <= x.front()) return f.front();
-  if (!extrapolate && xq >= x.back()) return f.back();
-  const auto it = std::upper_bound(x.begin(), x.end(), xq);
-  const std::size_t j = std::clamp<std::size_t>(static_cast<std::size_t>(it - x.begin()), 1, x.size() - 1);
+namespace {
+
+// interpolate() on n centres x and values f, read in place: bilinear() reads rows of a field
+// without copying them (prolong calls it for every cell of a fine grid).
+double interpolate_n(const double* x, const double* f, std::size_t n, double xq, bool extrapolate) {
+  if (!extrapolate && xq <= x[0]) return f[0];
+  if (!extrapolate && xq >= x[n - 1]) return f[n - 1];
+  const double* it = std::upper_bound(x, x + n, xq);
+  const std::size_t j = std::clamp<std::size_t>(static_cast<std::size_t>(it - x), 1, n - 1);
   const double t = (xq - x[j - 1]) / (x[j] - x[j - 1]);
   return (1.0 - t) * f[j - 1] + t * f[j];
+}
+
+}  // namespace
+
+double interpolate(const std::vector<double>& x, const std::vector<double>& f, double xq, bool extrapolate) {
+  return interpolate_n(x.data(), f.data(), x.size(), xq, extrapolate);
 }
 
 double bilinear(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
                 double x, double y, bool extrapolate) {
   // interpolate the two rows around y at x, then between them (only those rows are touched)
-  const int nx = static_cast<int>(xc.size()), ny = static_cast<int>(yc.size());
-  auto row_at = [&](int j) {
-    const std::vector<double> row(f.begin() + static_cast<long>(j) * nx, f.begin() + static_cast<long>(j + 1) * nx);
-    return interpolate(xc, row, x, extrapolate);
-  };
+  const std::size_t nx = xc.size(), ny = yc.size();
+  auto row_at = [&](std::size_t j) { return interpolate_n(xc.data(), f.data() + j * nx, nx, x, extrapolate); };
   if (ny == 1) return row_at(0);
-  int j = static_cast<int>(std::upper_bound(yc.begin(), yc.end(), y) - yc.begin());
-  j = std::clamp(j, 1, ny - 1);
-  const std::vector<double> ys{yc[j - 1], yc[j]}, vs{row_at(j - 1), row_at(j)};
-  return interpolate(ys, vs, y, extrapolate);
+  std::size_t j = static_cast<std::size_t>(std::upper_bound(yc.begin(), yc.end(), y) - yc.begin());
+  j = std::clamp<std::size_t>(j, 1, ny - 1);
+  const double ys[2] = {yc[j - 1], yc[j]}, vs[2] = {row_at(j - 1), row_at(j)};
+  return interpolate_n(ys, vs, 2, y, extrapolate);
 }
 
 }  // namespace ngf

@@ -52,7 +52,7 @@ AntiPlaneModel::AntiPlaneModel(ModelSpec spec)
     P_eff_[c] = std::max(spec_.P[c], spec_.P_min);
     s_[c] = rheology::rate_to_inertial(spec_.material, P_eff_[c]);
     wx_[c] = grid_.stress_weight_x(c) / spec_.P[c];
-    wy_[c] = grid_.stress_weight_y(c) / spec_.P[c];
+    wy_[c] = one_dimensional() ? 0.0 : grid_.stress_weight_y(c) / spec_.P[c];
   }
   if (std::none_of(wbc_.begin(), wbc_.end(), [](const VelocityBC& b) { return b.kind == VelocityBC::velocity; }))
     throw InputError("at least one wall must prescribe the velocity (otherwise w is defined only up to a constant)");
