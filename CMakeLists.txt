@@ -45,7 +45,6 @@ add_library(ngf_core STATIC
   src/physics/rheology.cpp
   src/mesh/grid.cpp
   src/discretization/face_grid.cpp
-  src/discretization/operators.cpp
   src/discretization/interpolation.cpp
   src/model/antiplane_model.cpp
   src/solvers/sundials_common.cpp
