@@ -190,6 +190,42 @@ TEST(BoundaryShearStress, TractionWallReportsItsTraction) {
   }
 }
 
+// The 1D spec s1 on ny rows of cells (a y axis of ny stretched cells): the same pressure,
+// sources and x walls in every row, free zero-flux y sides.
+ModelSpec columns_of(const ModelSpec& s1, int ny) {
+  ModelSpec s2 = s1;
+  s2.y_axis = AxisSpec{0.0, 0.02, ny, Cluster::low, 1.5, 0.0};
+  const int nx = s1.x_axis.n;
+  s2.P.clear();
+  s2.body_force.clear();
+  s2.g_source.clear();
+  for (int j = 0; j < ny; ++j) {
+    s2.P.insert(s2.P.end(), s1.P.begin(), s1.P.end());
+    s2.body_force.insert(s2.body_force.end(), s1.body_force.begin(), s1.body_force.end());
+    s2.g_source.insert(s2.g_source.end(), s1.g_source.begin(), s1.g_source.end());
+  }
+  s2.w_bc.x_lo.assign(ny, s1.w_bc.x_lo[0]);
+  s2.w_bc.x_hi.assign(ny, s1.w_bc.x_hi[0]);
+  s2.g_bc.x_lo.assign(ny, s1.g_bc.x_lo[0]);
+  s2.g_bc.x_hi.assign(ny, s1.g_bc.x_hi[0]);
+  s2.w_bc.y_lo.assign(nx, {VB::free, 0.0});
+  s2.w_bc.y_hi.assign(nx, {VB::free, 0.0});
+  s2.g_bc.y_lo.assign(nx, {});
+  s2.g_bc.y_hi.assign(nx, {});
+  return s2;
+}
+
+// A 1D state (or its derivative) replicated over the rows of m2.
+std::vector<double> over_columns(const AntiPlaneModel& m2, const std::vector<double>& y1) {
+  std::vector<double> y2(m2.size());
+  for (int j = 0; j < m2.ny(); ++j)
+    for (int i = 0; i < m2.nx(); ++i) {
+      y2[AntiPlaneModel::iw(m2.cell(i, j))] = y1[AntiPlaneModel::iw(i)];
+      y2[AntiPlaneModel::iu(m2.cell(i, j))] = y1[AntiPlaneModel::iu(i)];
+    }
+  return y2;
+}
+
 TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
   struct C {
     const char* name;
@@ -231,31 +267,9 @@ TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
     s1.w_scale = axi ? 0.02 : 1e-3;
     const AntiPlaneModel m1(s1);
 
-    ModelSpec s2;
-    s2.geometry = c.geo;
-    s2.form = c.form;
-    s2.x_axis = s1.x_axis;
-    s2.y_axis = AxisSpec{0.0, 0.02, 4, Cluster::low, 1.5, 0.0};
-    const int ny = s2.y_axis->n;
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        s2.P.push_back(s1.P[i]);
-        if (c.sources) {
-          s2.body_force.push_back(s1.body_force[i]);
-          s2.g_source.push_back(s1.g_source[i]);
-        }
-      }
-    s2.P_min = s1.P_min;
-    s2.w_bc.x_lo.assign(ny, c.lo);
-    s2.w_bc.x_hi.assign(ny, c.hi);
-    s2.g_bc.x_lo.assign(ny, c.glo);
-    s2.g_bc.x_hi.assign(ny, c.ghi);
-    s2.w_bc.y_lo.assign(nx, {VB::free, 0.0});
-    s2.w_bc.y_hi.assign(nx, {VB::free, 0.0});
-    s2.g_bc.y_lo.assign(nx, {});
-    s2.g_bc.y_hi.assign(nx, {});
-    s2.w_scale = s1.w_scale;
     if (c.lo.kind != VB::velocity && c.hi.kind != VB::velocity) FAIL() << "case needs a velocity wall";
+    const ModelSpec s2 = columns_of(s1, 4);
+    const int ny = s2.y_axis->n;
     const AntiPlaneModel m2(s2);
 
     // an arbitrary state of the 1D model, replicated over the columns
@@ -267,14 +281,8 @@ TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
       y1[AntiPlaneModel::iu(i)] = std::log(0.5) + 0.5 * u(rng);
       yp1[AntiPlaneModel::iu(i)] = 0.1 * u(rng);
     }
-    std::vector<double> y2(m2.size()), yp2(m2.size(), 0.0);
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const int cc = m2.cell(i, j);
-        y2[AntiPlaneModel::iw(cc)] = y1[AntiPlaneModel::iw(i)];
-        y2[AntiPlaneModel::iu(cc)] = y1[AntiPlaneModel::iu(i)];
-        yp2[AntiPlaneModel::iu(cc)] = yp1[AntiPlaneModel::iu(i)];
-      }
+    std::vector<double> y2 = over_columns(m2, y1);
+    const std::vector<double> yp2 = over_columns(m2, yp1);
     std::vector<double> F1(m1.size()), F2(m2.size()), sc1(m1.size()), sc2(m2.size());
     ASSERT_EQ(m1.residual(0.0, y1.data(), yp1.data(), F1.data()), 0);
     ASSERT_EQ(m2.residual(0.0, y2.data(), yp2.data(), F2.data()), 0);
@@ -317,13 +325,7 @@ TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
     std::vector<double> guess = y1;
     const KinsolResult r1 = steady_solve(m1, guess, opt, s1.material.t0);
     ASSERT_TRUE(r1.converged);
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        const int cc = m2.cell(i, j);
-        y2[AntiPlaneModel::iw(cc)] = r1.y[AntiPlaneModel::iw(i)];
-        y2[AntiPlaneModel::iu(cc)] = r1.y[AntiPlaneModel::iu(i)];
-      }
-    EXPECT_LT(steady_residual_norm(m2, y2), 1e-11) << "1D residual " << r1.residual_norm;
+    EXPECT_LT(steady_residual_norm(m2, over_columns(m2, r1.y)), 1e-11) << "1D residual " << r1.residual_norm;
   }
 }
 

@@ -148,10 +148,15 @@ AntiPlaneModel::FaceFlux AntiPlaneModel::face_flux(const Face& F, const double* 
   const VelocityBC& bc = wbc_[F.bnd];
   if (bc.kind == VelocityBC::velocity) {
     // dw/dn at the wall from the one-sided difference
-    const int cc = low_end ? F.R : F.L;
-    X.phi = k.c * (low_end ? y[iw(cc)] - bc.value : bc.value - y[iw(cc)]);
-    (low_end ? X.dwR : X.dwL) = low_end ? k.c : -k.c;
-    (low_end ? X.duR : X.duL) = -X.phi;
+    if (low_end) {
+      X.phi = k.c * (y[iw(F.R)] - bc.value);
+      X.dwR = k.c;
+      X.duR = -X.phi;
+    } else {
+      X.phi = k.c * (bc.value - y[iw(F.L)]);
+      X.dwL = -k.c;
+      X.duL = -X.phi;
+    }
   } else if (bc.kind == VelocityBC::traction) {
     X.phi = F.trac * (low_end ? -bc.value : bc.value);  // tau = -t on a low wall, +t on a high wall
   }  // free: Phi = 0
