@@ -1,4 +1,4 @@
-// Tests of `ngf check` (src/sim/check.cpp), label `check`:
+// Tests of `ngf check` (src/studies/check.cpp), label `check`:
 //  1. homogeneous planar shear: the IDA steady limit, the direct KINSOL solve and the reduced form
 //     coincide to round-off;
 //  2. a weak pressure variation of relative size eps over a stress-driven layer (gravity with a small

@@ -1,8 +1,8 @@
 // Physics checks of the NGF simulator against exact or asymptotic results (docs/model.md).
 //
-// Each case is written as case text and run through Case::from_string -> run_case, so the
-// scene recipes, the case schema and the runner glue are exercised as well. The model and the
-// solvers are called directly only where the runner cannot express the set-up (noted there).
+// Each case is written as case text and run through load_case_text -> Simulation::run, so the
+// scenes, the typed case and the Simulation are exercised as well. The model and the solvers are
+// called directly only where a case cannot express the set-up (noted there).
 //
 //  1. Homogeneous planar shear without gravity (speed and stress drive, dynamic and reduced
 //     form, steady): every cell carries the local rheology mu = mu_s + b I^alpha and
@@ -217,8 +217,8 @@ TEST(HomogeneousTransient, FollowsExactSolutionAndConvergesWithRtol) {
 // that point is smaller still (rtol = 1e-8, and errors made early have relaxed away). So 1e-5
 // in ln g and in w / w_wall leaves an order of magnitude of margin; the wall stress ratio, a
 // smooth functional of the state, must agree to 1e-6 relative.
-// The KINSOL steady solve is verified by the runner to solver.ftol = 1e-10. The transient run
-// sets solver.ftol = 1e-7: with polish = false the runner checks the IDA end state against
+// The KINSOL steady solve is verified by the Simulation to solver.ftol = 1e-10. The transient run
+// sets solver.ftol = 1e-7: with polish = false the Simulation checks the IDA end state against
 // solver.ftol, and a state at ss_tol = 1e-8 has a residual ~1e-8 by construction.
 TEST(LongTimeLimit, IdaMatchesKinsol) {
   struct Scene {
@@ -359,7 +359,7 @@ TEST(ChuteOnset, GrowthRateChangesSignAtHstop) {
 // prescribed at the fixed wall, as in DISABLED_KnownIssue_CreepWithGAtTheFixedWall) w saturates
 // and mu = gdot / g, taken from differences of w, is lost to round-off where g has fallen by
 // ~1e16. Grid sequencing is off here; DeepCreepWithGridSequencing checks the default path.
-// The reduced state is computed by kinsol_solve from the dynamic steady state (what the runner
+// The reduced state is computed by kinsol_solve from the dynamic steady state (what the Simulation
 // does for form = reduced with solver.reduced_start = dynamic). That Newton solve fails on
 // L = 50 xi (DISABLED_KnownIssue_ReducedCreepOn50Xi): the form comparison uses L = 30 xi, the
 // dynamic decay length is checked on both L = 50 xi and L = 30 xi.
@@ -434,7 +434,7 @@ TEST(SubYieldCreep, LogFluidityDecaysOverXi) {
     const SceneGrid sr = scene_of(c.text, {"case.form=reduced"});
     ASSERT_EQ(sr.spec.form, Form::reduced);
     const AntiPlaneModel reduced(sr.spec);
-    KinsolOptions ko;  // ftol 1e-10, as the runner's default
+    KinsolOptions ko;  // ftol 1e-10, as the Simulation's default
     const KinsolResult kr = kinsol_solve(reduced, r.y, ko);
     ASSERT_TRUE(kr.converged) << "reduced Newton from the dynamic state: flag " << kr.flag << ", residual "
                               << kr.residual_norm;

@@ -1,4 +1,4 @@
-// Text form of a run summary (the JSON form is written by the runner).
+// Text form of a run summary (the JSON form is written by the Simulation).
 #include "ngf/io/summary.hpp"
 
 #include <fmt/core.h>

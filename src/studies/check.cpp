@@ -1,4 +1,4 @@
-// `ngf check` (see include/ngf/sim/check.hpp).
+// `ngf check` (see include/ngf/studies/check.hpp).
 //
 // Stages (each a Simulation of a copy of the case, so each uses exactly the solve path of `ngf run`):
 //   1 "ida":     case.mode = transient-to-steady, solver.polish = true (IDA until the steady-state

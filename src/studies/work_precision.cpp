@@ -1,4 +1,4 @@
-// The work-precision benchmark (see include/ngf/sim/bench.hpp): run time against error for every
+// The work-precision benchmark (see include/ngf/studies/bench.hpp): run time against error for every
 // shipped scene and solver strategy.
 //
 // Three studies, each written as a CSV file (schemas in BENCHMARKS.md):

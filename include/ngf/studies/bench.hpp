@@ -1,6 +1,7 @@
 // `ngf bench`: wall time of the steady solve and of the transient start-up to steady state for
-// each shipped single-run case (1D at n cells, the split-bottom cell on its own grid), as minimum over repeats and as a multiple of one factorisation plus solve
-// of the same Jacobian measured in the same run.
+// each shipped single-run case (1D at n cells, the split-bottom cell on its own grid), as minimum
+// over repeats and as a multiple of one factorisation plus solve of the same Jacobian measured in
+// the same run; and the work-precision study (`ngf bench --wp`).
 #pragma once
 #include <string>
 #include <vector>
