@@ -170,7 +170,7 @@ std::vector<double> ColumnScene::probes() const {
   return {layout_.lo + 0.25 * w, layout_.lo + 0.5 * w, layout_.lo + 0.75 * w};
 }
 
-void ColumnScene::report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext&,
+void ColumnScene::report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx,
                          nlohmann::json& s, ResultData& data) const {
   const WallScalars d = wall_scalars(m, y.data());
   const double ww = w_wall(m, y);
@@ -185,7 +185,8 @@ void ColumnScene::report(const AntiPlaneModel& m, const std::vector<double>& y, 
   s["grid"] = {{"n", n}, {"min_width_m", ax.min_width()}, {"max_width_m", ax.max_width()}};
 
   std::vector<double> w_norm(n), ln_g(n), mu(n);  // g is interpolated in log space: it spans decades
-  const Fields f = m.fields(y.data());
+  Fields own;
+  const Fields& f = ctx.fields ? *ctx.fields : (own = m.fields(y.data()));
   for (int i = 0; i < n; ++i) {
     w_norm[i] = f.w[i] / ww;
     ln_g[i] = std::log(f.g[i]);

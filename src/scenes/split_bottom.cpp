@@ -204,7 +204,8 @@ void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, 
   s["dome_height_m"] = {{"r_0.5R_S", number_or_null(d.dome_05)}, {"r_0.8R_S", number_or_null(d.dome_08)}};
   s["grid"] = {{"nr", m.nx()}, {"nz", m.ny()}, {"min_dr_m", m.x_axis().min_width()}, {"min_dz_m", m.y_axis().min_width()}};
 
-  const Fields f = m.fields(y.data());
+  Fields own;
+  const Fields& f = ctx.fields ? *ctx.fields : (own = m.fields(y.data()));
   const auto& rc = m.x_axis().centres();
   const auto& zc = m.y_axis().centres();
   const int nc = m.cells();

@@ -318,10 +318,7 @@ void Simulation::verify() {
   if (!all_finite(y_)) throw SolverError("the final state has non-finite values", 0, t_final_, "report this case");
   res_norm_ = steady_residual_norm(*model_, y_);
   res_tol_ = residual_tolerance();
-  // `converged`: the final state passes the steady residual check (for a transient: its end
-  // state happens to be steady; an arrested state never is).
-  const bool converged = state_ != EndState::arrested && res_norm_ <= res_tol_;
-  if (state_ == EndState::steady && !converged) {
+  if (state_ == EndState::steady && !converged()) {
     const bool unpolished = c_.mode == Mode::transient_to_steady && !c_.solver.polish;
     throw SolverError(fmt::format("the final state fails the residual check: {:.3g} > {:.3g}", res_norm_, res_tol_), 0,
                       t_final_,
@@ -340,7 +337,7 @@ void Simulation::fill_summary(nlohmann::json& s, double seconds) const {
   s["form"] = to_string(c_.form);
   s["mode"] = to_string(c_.mode);
   s["state"] = to_string(state_);
-  s["converged"] = state_ != EndState::arrested && res_norm_ <= res_tol_;
+  s["converged"] = converged();
   if (c_.mode != Mode::steady) {
     s["end_time_reached"] = state_ == EndState::transient;
     s["t_final_s"] = t_final_;
@@ -357,8 +354,7 @@ void Simulation::fill_summary(nlohmann::json& s, double seconds) const {
   s["stats"] = {{"ida", stats_json(ida_stats_)}, {"kinsol", stats_json(kin_stats_)}};
 }
 
-void Simulation::fill_data(ResultData& d, double seconds) const {
-  const Fields f = model_->fields(y_.data());
+void Simulation::fill_data(ResultData& d, const Fields& f, double seconds) const {
   const int n = model_->cells();
   const double ww = scene_->w_wall(*model_, y_);
   std::vector<double> w_norm(n);
@@ -374,7 +370,7 @@ void Simulation::fill_data(ResultData& d, double seconds) const {
   d.double_attrs["w_wall"] = ww;
   d.double_attrs["mu_s"] = c_.material.mu_s;
   d.double_attrs["residual_max_norm"] = res_norm_;
-  d.int_attrs["converged"] = state_ != EndState::arrested && res_norm_ <= res_tol_ ? 1 : 0;
+  d.int_attrs["converged"] = converged() ? 1 : 0;
   d.fields = {{"w", scene_->w_unit(), f.w}, {"w_norm", "1", w_norm},  {"g", "1/s", f.g},  {"mu", "1", f.mu},
               {"P", "Pa", model_->spec().P},  {"gdot", "1/s", f.gdot}, {"I", "1", f.I},    {"xi", "m", f.xi},
               {"g_loc", "1/s", f.g_loc}};
@@ -414,10 +410,12 @@ RunResult Simulation::collect() {
   RunResult out;
   out.y = y_;
   out.state = state_;
-  out.converged = state_ != EndState::arrested && res_norm_ <= res_tol_;
+  out.converged = converged();
   fill_summary(out.summary, seconds_);
-  fill_data(out.data, seconds_);
+  const Fields f = model_->fields(y_.data());
+  fill_data(out.data, f, seconds_);
   ReportContext ctx;
+  ctx.fields = &f;
   if (coarse_model_) {
     ctx.coarse_model = coarse_model_.get();
     ctx.coarse_y = &coarse_y_;

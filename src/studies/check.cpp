@@ -226,10 +226,7 @@ Stability stability_check(const CaseConfig& base, const std::vector<double>& y_s
     st.reached_steady = detector->fired() && !st.collapsed;
     st.end_dist = dist(sim.state(), st.end_dw);
     if (st.reached_steady) {
-      KinsolOptions kopt;
-      kopt.ftol = c.solver.ftol;
-      kopt.max_iters = c.solver.max_iters;
-      const KinsolResult k = kinsol_solve(m, sim.state(), kopt);
+      const KinsolResult k = kinsol_solve(m, sim.state(), sim.kinsol_options());
       st.polished = k.converged;
       if (k.converged) st.polished_dist = dist(k.y, st.polished_dw);
     }

@@ -44,6 +44,7 @@ struct NamedScalar {
 
 // What a finished solve hands to the scene's report besides the state.
 struct ReportContext {
+  const Fields* fields = nullptr;                      // the fields of the state (computed once by the caller)
   const std::vector<double>* coarse_y = nullptr;       // the state of the last coarser sequencing level
   const AntiPlaneModel* coarse_model = nullptr;        // and its model (nullptr: none)
 };

@@ -67,6 +67,8 @@ class Simulation {
   double t_final() const { return t_final_; }
   const SolverStats& ida_stats() const { return ida_stats_; }
   const SolverStats& kinsol_stats() const { return kin_stats_; }
+  // The KINSOL options of the case (tolerance, iterations, method, the collapse test), after setup().
+  const KinsolOptions& kinsol_options() const { return kopt_; }
   // The resolved case: every key with the value used.
   std::string resolved_case() const;
 
@@ -78,7 +80,10 @@ class Simulation {
   void finish_transient(const IdaResult& r, bool arrested, bool steady);
   double residual_tolerance() const;
   void fill_summary(nlohmann::json& s, double seconds) const;
-  void fill_data(ResultData& d, double seconds) const;
+  void fill_data(ResultData& d, const Fields& f, double seconds) const;
+  // The final state passes the steady residual check (for a transient: its end state happens to
+  // be steady; an arrested state never is).
+  bool converged() const { return state_ != EndState::arrested && res_norm_ <= res_tol_; }
 
   CaseConfig c_;
   std::unique_ptr<Scene> scene_;
