@@ -56,6 +56,7 @@ add_library(ngf_core STATIC
   src/io/hdf5_writer.cpp
   src/io/summary.cpp
   src/io/xdmf.cpp
+  src/io/result_dir.cpp
   src/scenes/scene.cpp
   src/scenes/column_scene.cpp
   src/scenes/planar_shear.cpp
