@@ -5,9 +5,11 @@
 #include <filesystem>
 #include <fmt/core.h>
 #include <iostream>
+#include <memory>
 
 #include "ngf/config/config.hpp"
 #include "ngf/errors.hpp"
+#include "ngf/io/result_dir.hpp"
 #include "ngf/io/summary.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/sim/simulation.hpp"
@@ -29,10 +31,12 @@ struct Options {
   ngf::WorkPrecisionOptions wp;
 };
 
-// Where the run writes and what it is called, known as soon as the case is loaded, so that a
-// failure can be recorded there.
+// Where the run writes and what it is called, known from the case file's name before the case
+// loads and from the case afterwards, so that a failure can be recorded there; `out` is the
+// staged output once its lock is held.
 struct Target {
   std::string dir, name;
+  std::unique_ptr<ngf::ResultDirectory> out;
 };
 
 ngf::CaseConfig load(const Options& o) {
@@ -63,20 +67,28 @@ int cmd_check(const Options& o, Target& t) {
   const ngf::CaseConfig c = load(o);
   t.name = c.name;
   t.dir = !o.out_dir.empty() ? o.out_dir : "out/" + c.name + "/check";
-  const ngf::CheckReport rep = ngf::run_check_and_write(c, t.dir);
+  t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
+  const std::string stage = t.out->staging();
+  const ngf::CheckReport rep = ngf::run_check_and_write(c, stage);
+  // The PNG of the report is drawn (into the staged report, before it is committed) by
+  // scripts/plot_check.py with Debian's python3 (numpy, matplotlib, h5py); without them the
+  // report stands, and the note says how to draw it later.
+  const bool drawn = draw("plot_check.py", "'" + stage + "/check_fields.h5' -o '" + stage + "/check.png'");
+  t.out->commit();
   std::cout << rep.text;
   std::cout << fmt::format("  report: {}/check.json, fields: {}/check_fields.h5\n", t.dir, t.dir);
-  // The PNG of the report is drawn by scripts/plot_check.py with Debian's python3 (numpy,
-  // matplotlib, h5py); without them the report stands, and the note says how to draw it later.
-  const std::string png = t.dir + "/check.png";
-  const bool drawn = draw("plot_check.py", "'" + t.dir + "/check_fields.h5' -o '" + png + "'");
-  std::cout << (drawn ? fmt::format("  figure: {}\n", png)
+  std::cout << (drawn ? fmt::format("  figure: {}/check.png\n", t.dir)
                       : fmt::format("  figure: not drawn here; run scripts/plot_check.py {}/check_fields.h5\n", t.dir));
   return rep.passed ? 0 : ngf::exit_check_failed;
 }
 
 int cmd_bench(Options o) {
-  if (!o.bench_wp) return ngf::run_bench(o.cases_dir, o.csv, o.repeats, o.bench_n);
+  // where the benchmark writes, checked before it runs (path and reason on failure)
+  if (!o.bench_wp) {
+    ngf::check_writable_directory(std::filesystem::path(o.csv).parent_path().string(), "--csv " + o.csv);
+    return ngf::run_bench(o.cases_dir, o.csv, o.repeats, o.bench_n);
+  }
+  ngf::check_writable_directory(o.wp.out_dir, "--out of bench --wp");
   o.wp.cases_dir = o.cases_dir;
   o.wp.smoke = o.bench_smoke;
   if (o.repeats_given) o.wp.repeats = o.repeats;
@@ -91,19 +103,21 @@ int cmd_bench(Options o) {
 }
 
 int cmd_run(const Options& o, Target& t) {
-  // Before the case is loaded its target is the file's: a case that fails its checks still
-  // removes the results of an earlier run of the same case (the failure is recorded there).
+  // Before the case is loaded its target is the file's: a case that fails its checks replaces
+  // the results of an earlier run of the same case by the failure record.
   t.name = o.case_path.empty() ? "default_annular" : std::filesystem::path(o.case_path).stem().string();
   t.dir = !o.out_dir.empty() ? o.out_dir : "out/" + t.name;
   const ngf::CaseConfig c = load(o);
   t.name = c.name;
   t.dir = !o.out_dir.empty() ? o.out_dir : !c.output.dir.empty() ? c.output.dir : "out/" + c.name;
-  std::error_code ec;
-  std::filesystem::remove(std::filesystem::path(t.dir) / "error.json", ec);  // a stale failure record
+  // The output is staged and replaces the target in one step when complete; the lock, the
+  // writability of the directory and the file names are checked here, before the solve.
+  t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
   if (c.is_series()) {
     std::cout << fmt::format("ngf {}: series '{}' over {} ({} members)\n", ngf::version, c.name, c.series.key,
                              c.series.values.size());
-    const int failed = ngf::run_series(c, t.dir);
+    const int failed = ngf::run_series(c, t.out->staging());
+    t.out->commit();
     std::cout << fmt::format("  table: {}/series.csv, {}/series.json\n", t.dir, t.dir);
     if (failed > 0) {
       std::cerr << "ngf: solver error: " << failed << " member(s) of the series failed (see series.json)\n";
@@ -111,7 +125,9 @@ int cmd_run(const Options& o, Target& t) {
     }
     return 0;
   }
-  const ngf::RunResult r = ngf::run_and_write(c, t.dir, o.progress);
+  t.out->check_names(ngf::result_file_names(c.name), "case.name");
+  const ngf::RunResult r = ngf::run_and_write(c, t.out->staging(), o.progress, t.out->run_id());
+  t.out->commit();
   std::cout << ngf::summary_text(r.summary);
   std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", t.dir, t.name, t.dir);
   return 0;
@@ -122,16 +138,45 @@ void add_case_options(CLI::App* cmd, Options& o) {
   cmd->add_option("--set", o.sets, "override a case key: --set material.mu_s=0.2 (repeatable)")->take_all();
 }
 
-// Reports an error of a command, records it beside the results, and returns the exit code.
-int report_failure(std::exception_ptr err, const Target& t) {
+// A file-system error as "<operation>: <cause>: 'path' ['path2']" (libstdc++'s what() is
+// "filesystem error: <operation>: <cause> [path] [path2]").
+std::string fs_error_text(const std::filesystem::filesystem_error& e) {
+  std::string op = e.what();
+  const std::string prefix = "filesystem error: ", cause = e.code().message();
+  if (op.rfind(prefix, 0) == 0) op = op.substr(prefix.size());
+  op = op.substr(0, op.find(": " + cause));
+  std::string text = fmt::format("{}: {}", op, cause);
+  if (!e.path1().empty()) text += fmt::format(": '{}'", e.path1().string());
+  if (!e.path2().empty()) text += fmt::format(" and '{}'", e.path2().string());
+  return text;
+}
+
+// Replaces the target's result by the record of the failure (nothing when the command has no
+// target or its result is committed already, or when the output directory itself is what failed).
+void record_failure(Target& t, const std::string& kind, const std::string& message) {
+  if (t.dir.empty() || (t.out && t.out->committed())) return;
+  try {
+    if (!t.out) t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
+    std::cerr << "ngf: error record: " << ngf::record_run_failure(*t.out, t.name, kind, message) << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "ngf: no error record written: " << e.what() << "\n";
+  }
+}
+
+// Reports an error of a command, records it in place of the results, and returns the exit code.
+int report_failure(std::exception_ptr err, Target& t) {
   try {
     std::rethrow_exception(err);
+  } catch (const ngf::OutputDirectoryError& e) {  // the output directory cannot take a record either
+    std::cerr << "ngf: input error: " << e.what() << "\n";
+    return ngf::exit_input_error;
   } catch (const ngf::InputError& e) {
     std::cerr << "ngf: input error: " << e.what() << "\n";
-    ngf::record_run_failure(t.dir, t.name, "input", e.what());
+    record_failure(t, "input", e.what());
     return ngf::exit_input_error;
   } catch (const std::filesystem::filesystem_error& e) {
-    std::cerr << "ngf: input error: cannot write the output directory: " << e.what() << "\n";
+    std::cerr << "ngf: input error: " << fs_error_text(e) << "\n";
+    record_failure(t, "input", fs_error_text(e));
     return ngf::exit_input_error;
   } catch (const ngf::SolverError& e) {
     std::cerr << "ngf: solver error: " << e.what();
@@ -139,11 +184,11 @@ int report_failure(std::exception_ptr err, const Target& t) {
     if (e.flag() != 0) std::cerr << " [SUNDIALS flag " << e.flag() << "]";
     std::cerr << "\n";
     if (!e.advice().empty()) std::cerr << "ngf: advice: " << e.advice() << "\n";
-    ngf::record_run_failure(t.dir, t.name, "solver", e.what());
+    record_failure(t, "solver", e.what());
     return ngf::exit_solver_error;
   } catch (const std::exception& e) {
     std::cerr << "ngf: internal error: " << e.what() << "\n";
-    ngf::record_run_failure(t.dir, t.name, "internal", e.what());
+    record_failure(t, "internal", e.what());
     return ngf::exit_internal_error;
   }
 }
@@ -184,7 +229,7 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : ngf::exit_input_error;
   }
   o.repeats_given = bench->count("--repeats") > 0;
-  Target t{o.out_dir, ""};
+  Target t{o.out_dir, "", nullptr};
   try {
     if (*desc) return cmd_describe(o);
     if (*check) return cmd_check(o, t);

@@ -12,6 +12,7 @@
 
 #include "ngf/errors.hpp"
 #include "ngf/io/hdf5_writer.hpp"
+#include "ngf/io/result_dir.hpp"
 #include "ngf/sim/simulation.hpp"
 
 namespace ngf {
@@ -72,8 +73,6 @@ void run_members(std::vector<Member>& members, const std::string& dir, int threa
       Member& m = members[k];
       const std::string mdir = (std::filesystem::path(dir) / m.name).string();
       try {
-        std::error_code ec;
-        std::filesystem::remove(std::filesystem::path(mdir) / "error.json", ec);
         if (!m.c) throw InputError(m.error);
         m.summary = run_and_write(*m.c, mdir).summary;
       } catch (const std::exception& e) {
@@ -151,10 +150,21 @@ int write_table(const std::vector<Member>& members, const CaseConfig& base, cons
   return failed;
 }
 
+// The names the series writes into `dir` fit the file system (checked before any member runs).
+void check_series_names(const std::vector<Member>& members, const std::string& dir) {
+  std::vector<std::string> names{"series.csv", "series.csv.partial", "series.json", "series.json.partial"};
+  for (const Member& m : members) {
+    names.push_back(m.name + "/");
+    for (const std::string& f : result_file_names(m.name)) names.push_back(m.name + "/" + f);
+  }
+  check_file_names(dir, names, "case.name (the series' member names)");
+}
+
 }  // namespace
 
 int run_series(const CaseConfig& base, const std::string& dir, int threads) {
   std::vector<Member> members = make_members(base);
+  check_series_names(members, dir);
   run_members(members, dir, threads);
   return write_table(members, base, dir);
 }

@@ -14,6 +14,7 @@
 
 #include "ngf/config/config.hpp"
 #include "ngf/io/hdf5_writer.hpp"
+#include "ngf/io/result_dir.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/sim/observers.hpp"
@@ -106,16 +107,31 @@ class Simulation {
   std::chrono::steady_clock::time_point t_start_;
 };
 
-// Writes a result into `dir`: <name>.resolved.toml, <name>.h5, <name>.xdmf (2D), summary.json.
-// A directory that cannot be written is an input error.
-void write_result(const RunResult& r, const std::string& name, const std::string& dir);
-// Runs a case and writes its result.
-RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress = false);
+// The result files of a run (docs/output.md). `dir` is a directory being staged (a
+// ResultDirectory's staging directory, or a member's directory inside it): nothing in it is
+// seen by readers until it is committed.
+//
+// Writes <name>.resolved.toml, <name>.h5, <name>.xdmf (2D), summary.json into `dir`, each under
+// the run id `run_id` (a fresh one when empty): summary.json "run_id", the HDF5 root attribute
+// `run_id` and the first comment line of the resolved case (also in /case), which `r` then holds.
+// A file that cannot be written is an input error.
+void write_result(RunResult& r, const std::string& name, const std::string& dir, const std::string& run_id = "");
+// Runs a case and writes its result into `dir`; after a failure of the run, the resolved case
+// is written there (for the error record) and the error rethrown.
+RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress = false, const std::string& run_id = "");
+// The names a run of case `name` writes, with their temporary names, for a check that they fit
+// the file system before the solve (check_file_names).
+std::vector<std::string> result_file_names(const std::string& name);
 
-// After a failure: removes the results of an earlier run of case `name` in `dir` (result file,
-// XDMF, resolved case, summary), so that nothing valid-looking remains, and records the failure
-// in DIR/error.json. `name` may be empty when the case could not be loaded.
+// After a failure of a series member (its directory `dir` inside the staged series): removes
+// what the member wrote but its resolved case, and records the failure in DIR/error.json.
 void record_run_failure(const std::string& dir, const std::string& name, const std::string& kind,
                         const std::string& message);
+// After a failed run: the staged output is reduced to the failure record, DIR/error.json (case,
+// error kind, message, run id) and the resolved case when it was written, and committed, so that
+// the target holds the record instead of the previous result. Returns the record's path. Throws
+// when the record cannot be written or committed.
+std::string record_run_failure(ResultDirectory& out, const std::string& name, const std::string& kind,
+                               const std::string& message);
 
 }  // namespace ngf
