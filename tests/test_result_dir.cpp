@@ -138,6 +138,7 @@ TEST_F(ResultDir, ForeignFilesAreNeverSwappedAway) {
     EXPECT_NE(msg.find("holds files that are not an ngf result (e.g. '" + f + "')"), std::string::npos) << msg;
     EXPECT_EQ(read(target / f), "mine");
     EXPECT_TRUE(stages().empty());
+    EXPECT_FALSE(fs::exists(root / ".res.ngf-lock")) << "nothing is created beside a refused directory";
   }
 }
 
@@ -152,6 +153,10 @@ TEST_F(ResultDir, NgfOutputsAndNestedResultsAreAccepted) {
   write(target / ".check.ngf-lock", "");
   write(target / "series.csv", "");
   EXPECT_NO_THROW(ResultDirectory out(target.string()));
+  write(target / "run.h5", "");                 // the case's own result, without its resolved case
+  write(target / "member_2/member_2.h5", "");  // a member named after its directory
+  EXPECT_NO_THROW(ResultDirectory out(target.string(), "run"));
+  EXPECT_THROW(ResultDirectory out(target.string(), "other"), OutputDirectoryError) << "run.h5 is not case other's";
 }
 
 TEST_F(ResultDir, StaleStagingOfThisTargetIsRemovedOnly) {

@@ -67,7 +67,7 @@ int cmd_check(const Options& o, Target& t) {
   const ngf::CaseConfig c = load(o);
   t.name = c.name;
   t.dir = !o.out_dir.empty() ? o.out_dir : "out/" + c.name + "/check";
-  t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
+  t.out = std::make_unique<ngf::ResultDirectory>(t.dir, t.name);
   const std::string stage = t.out->staging();
   const ngf::CheckReport rep = ngf::run_check_and_write(c, stage);
   // The PNG of the report is drawn (into the staged report, before it is committed) by
@@ -112,7 +112,7 @@ int cmd_run(const Options& o, Target& t) {
   t.dir = !o.out_dir.empty() ? o.out_dir : !c.output.dir.empty() ? c.output.dir : "out/" + c.name;
   // The output is staged and replaces the target in one step when complete; the lock, the
   // writability of the directory and the file names are checked here, before the solve.
-  t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
+  t.out = std::make_unique<ngf::ResultDirectory>(t.dir, t.name);
   if (c.is_series()) {
     std::cout << fmt::format("ngf {}: series '{}' over {} ({} members)\n", ngf::version, c.name, c.series.key,
                              c.series.values.size());
@@ -156,7 +156,7 @@ std::string fs_error_text(const std::filesystem::filesystem_error& e) {
 void record_failure(Target& t, const std::string& kind, const std::string& message) {
   if (t.dir.empty() || (t.out && t.out->committed())) return;
   try {
-    if (!t.out) t.out = std::make_unique<ngf::ResultDirectory>(t.dir);
+    if (!t.out) t.out = std::make_unique<ngf::ResultDirectory>(t.dir, t.name);
     std::cerr << "ngf: error record: " << ngf::record_run_failure(*t.out, t.name, kind, message) << "\n";
   } catch (const std::exception& e) {
     std::cerr << "ngf: no error record written: " << e.what() << "\n";

@@ -51,21 +51,23 @@ bool is_stage_of(const std::string& n, const std::string& base) {
   return n.rfind(prefix, 0) == 0 && std::regex_match(n.substr(prefix.size()), tail);
 }
 
-// A file of an ngf result: a fixed name, a resolved case, an HDF5/XDMF file beside the resolved
-// case of the same name, or one of these under its temporary name (`.partial`).
-bool is_output_file(std::string n, const std::set<std::string>& siblings) {
+// A file of an ngf result: a fixed name, a resolved case, an HDF5/XDMF file of the case `name`
+// or beside the resolved case of its name, or one of these under its temporary name (`.partial`).
+bool is_output_file(std::string n, const std::set<std::string>& siblings, const std::string& name) {
   if (ends_with(n, ".partial")) n.resize(n.size() - 8);
   if (fixed_output_names().count(n) || ends_with(n, ".resolved.toml") || is_lock_name(n)) return true;
   for (const char* ext_c : {".h5", ".xdmf"}) {
     const std::string ext = ext_c;
-    if (ends_with(n, ext) && siblings.count(n.substr(0, n.size() - ext.size()) + ".resolved.toml")) return true;
+    const std::string stem = ends_with(n, ext) ? n.substr(0, n.size() - ext.size()) : "";
+    if (!stem.empty() && (stem == name || siblings.count(stem + ".resolved.toml"))) return true;
   }
   return false;
 }
 
-// The first entry under `dir` that is not part of an ngf result (a path relative to `dir`), or
-// "" when there is none. Symbolic links are never ngf's.
-std::string foreign_entry(const fs::path& dir) {
+// The first entry under `dir` that is not part of an ngf result of the case `name` (a path
+// relative to `dir`), or "" when there is none; a subdirectory is a result named after itself
+// (a series member). Symbolic links are never ngf's.
+std::string foreign_entry(const fs::path& dir, const std::string& name) {
   std::set<std::string> names;
   for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -73,9 +75,9 @@ std::string foreign_entry(const fs::path& dir) {
     if (e.is_symlink()) return n;
     if (e.is_directory()) {
       if (is_stage_name(n)) continue;
-      const std::string inner = foreign_entry(e.path());
+      const std::string inner = foreign_entry(e.path(), n);
       if (!inner.empty()) return n + "/" + inner;
-    } else if (!e.is_regular_file() || !is_output_file(n, names)) {
+    } else if (!e.is_regular_file() || !is_output_file(n, names, name)) {
       return n;
     }
   }
@@ -105,6 +107,22 @@ void refuse_working_directory(const fs::path& p, const std::string& target) {
         "the output directory '{}' is the working directory or contains it; ngf replaces its output directory "
         "as a whole: choose a subdirectory (e.g. --out out/NAME)",
         target));
+}
+
+// A target that is not a directory, or holds files that are not an ngf result, is never replaced.
+void refuse_foreign_target(const fs::path& p, const std::string& target, const std::string& name) {
+  if (fs::exists(fs::symlink_status(p)) && !fs::is_directory(p))
+    throw OutputDirectoryError(fmt::format("the output directory '{}' exists and is not a directory", target));
+  if (!fs::is_directory(p)) return;
+  std::string foreign;
+  try {
+    foreign = foreign_entry(p, name);
+  } catch (const fs::filesystem_error& e) {
+    throw OutputDirectoryError(fmt::format("cannot read the output directory '{}': {}", target, e.code().message()));
+  }
+  if (!foreign.empty())
+    throw OutputDirectoryError(fmt::format(
+        "'{}' holds files that are not an ngf result (e.g. '{}'); choose an empty or new output directory", target, foreign));
 }
 
 // Opens (creating) a lock file and takes its exclusive lock; -1 with errno EWOULDBLOCK when
@@ -194,9 +212,11 @@ void check_writable_directory(const std::string& given, const std::string& what)
   ::unlink(probe.c_str());
 }
 
-ResultDirectory::ResultDirectory(const std::string& target) : target_(target), run_id_(new_run_id()) {
+ResultDirectory::ResultDirectory(const std::string& target, const std::string& name)
+    : target_(target), name_(name), run_id_(new_run_id()) {
   const fs::path p = resolve(target);
   refuse_working_directory(p, target);
+  refuse_foreign_target(p, target, name_);  // before anything is created beside it
   path_ = p.string();
   parent_ = p.parent_path().string();
   base_ = p.filename().string();
@@ -213,14 +233,7 @@ ResultDirectory::ResultDirectory(const std::string& target) : target_(target), r
         read_pid(lock)));
   write_pid(lock_fd_);
   try {
-    if (fs::exists(fs::symlink_status(p)) && !fs::is_directory(p))
-      throw OutputDirectoryError(fmt::format("the output directory '{}' exists and is not a directory", target));
-    if (fs::is_directory(p)) {
-      const std::string foreign = foreign_entry(p);
-      if (!foreign.empty())
-        throw OutputDirectoryError(fmt::format(
-            "'{}' holds files that are not an ngf result (e.g. '{}'); choose an empty or new output directory", target, foreign));
-    }
+    refuse_foreign_target(p, target, name_);  // again, now that no other ngf run can change it
     // Staging directories of this target left by killed runs (no other run can own one: we hold the lock).
     for (const auto& e : fs::directory_iterator(parent_))
       if (is_stage_of(e.path().filename().string(), base_)) remove_quietly(e.path());
@@ -295,7 +308,7 @@ void ResultDirectory::swap_into_place() {
 void ResultDirectory::commit() {
   if (committed_) throw std::logic_error("ResultDirectory::commit: committed twice");
   if (fs::is_directory(path_)) {
-    const std::string foreign = foreign_entry(path_);
+    const std::string foreign = foreign_entry(path_, name_);
     if (!foreign.empty()) {
       keep_staging_ = true;
       throw OutputDirectoryError(fmt::format(

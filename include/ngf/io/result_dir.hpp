@@ -40,8 +40,10 @@ class ResultDirectory {
   // Takes the lock of `target` (OutputDirectoryError if another run holds it), refuses a target
   // that is not a directory, holds files that are not an ngf result, or is (or contains) the
   // working directory, removes the staging directories that killed runs left, and creates a
-  // fresh staging directory (the check that the parent is writable).
-  explicit ResultDirectory(const std::string& target);
+  // fresh staging directory (the check that the parent is writable). `name` is the case whose
+  // result goes there: its <name>.h5 and <name>.xdmf count as ngf's (as do those beside a
+  // resolved case of their name).
+  explicit ResultDirectory(const std::string& target, const std::string& name = "");
   // Removes the staging directory unless committed; releases the lock.
   ~ResultDirectory();
   ResultDirectory(const ResultDirectory&) = delete;
@@ -67,7 +69,7 @@ class ResultDirectory {
   std::vector<std::string> carry_over_nested(std::vector<int>& held);
   void swap_into_place();
 
-  std::string target_, path_, parent_, base_, staging_, run_id_;
+  std::string target_, name_, path_, parent_, base_, staging_, run_id_;
   int lock_fd_ = -1;
   bool committed_ = false, keep_staging_ = false;
 };
