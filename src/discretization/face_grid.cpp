@@ -1,6 +1,7 @@
 // Faces, geometry factors and volumes of a structured grid (see include/ngf/discretization/face_grid.hpp).
 #include "ngf/discretization/face_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace ngf {
@@ -83,6 +84,7 @@ void FaceGrid::add_face(Face f, int slot_lo, int slot_hi) {
   f.h = f.dL + f.dR;
   f.ag_h = f.ag / f.h;
   const int id = static_cast<int>(faces_.size());
+  f.id = id;
   if (f.L >= 0) cell_faces_[f.L][slot_hi] = id;
   if (f.R >= 0) cell_faces_[f.R][slot_lo] = id;
   if (f.bnd >= 0) bface_[f.bnd] = id;
@@ -102,6 +104,25 @@ int FaceGrid::offset(Boundary b) const {
     case Boundary::y_hi: return 2 * ny_ + (one_d_ ? 0 : nx_);
   }
   return 0;
+}
+
+std::vector<double> face_values(const FaceGrid& grid, const std::vector<double>& f) {
+  const auto& faces = grid.faces();
+  std::vector<double> out(faces.size());
+  for (std::size_t k = 0; k < faces.size(); ++k) {
+    const Face& F = faces[k];
+    if (F.interior()) {
+      out[k] = (F.dR * f[F.L] + F.dL * f[F.R]) / F.h;
+      continue;
+    }
+    const int c = F.L >= 0 ? F.L : F.R;
+    const auto& cf = grid.cell_faces(c);
+    const int slot = static_cast<int>(std::find(cf.begin(), cf.end(), F.id) - cf.begin());
+    const Face& O = faces[cf[slot ^ 1]];  // the opposite face of the cell (W <-> E, S <-> N)
+    const int o = O.other(c);
+    out[k] = o < 0 ? f[c] : f[c] + (f[c] - f[o]) * F.h / O.h;
+  }
+  return out;
 }
 
 }  // namespace ngf

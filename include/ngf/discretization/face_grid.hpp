@@ -22,6 +22,7 @@ struct Face {
   double h = 0;           // dL + dR: centre to centre, or centre to wall on a boundary face
   double ag_h = 0;        // ag / h: the face coefficient of the fluidity Laplacian
   int bnd = -1;           // boundary faces: index into the flattened boundary data (FaceGrid::flatten)
+  int id = -1;            // index in FaceGrid::faces (and in per-face data such as face_values)
   bool interior() const { return L >= 0 && R >= 0; }
   int other(int c) const { return L == c ? R : L; }  // the cell across the face from c (-1: outside)
 };
@@ -83,5 +84,11 @@ class FaceGrid {
   std::vector<int> bface_;  // flattened boundary index -> face
   std::vector<double> Vg_, Vm_, sx_, sy_;
 };
+
+// A cell field (index i + nx j) at every face, in the order of FaceGrid::faces: interior faces
+// by linear interpolation between the two centres, boundary faces by linear extrapolation from
+// the boundary cell and its neighbour across the opposite face (the cell value when there is
+// none). Exact for a field linear along the face normal, on any grid.
+std::vector<double> face_values(const FaceGrid& grid, const std::vector<double>& f);
 
 }  // namespace ngf
