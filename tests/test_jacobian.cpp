@@ -3,7 +3,8 @@
 // and cj != 0:
 //  - 1D: every scene and boundary condition of the shipped cases, and on specs built directly
 //    the conditions and terms no shipped scene combines (traction and free walls in both
-//    geometries, prescribed g, an active pressure floor, source terms); the band (3, 3) holds.
+//    geometries, prescribed g, an active pressure floor, source terms, P vanishing at a free
+//    surface or at a moving wall); the band (3, 3) holds.
 //  - 2D: 5 x 4 grids stretched in both directions (Cluster::interior about a point in x,
 //    Cluster::low in y): velocity conditions of different values on all four sides; the
 //    split-bottom set-up (free top, ramped bottom); planar traction; axisymmetric traction on a
@@ -93,18 +94,19 @@ INSTANTIATE_TEST_SUITE_P(
 // Boundary conditions and terms that no shipped scene combines, on specs built directly:
 // traction on a high axisymmetric wall and on a low planar wall, a free axisymmetric wall,
 // prescribed g in axisymmetric geometry, an active pressure floor, an extra fluidity source and
-// a momentum source.
+// a momentum source, P vanishing at a free surface and at a moving wall (the face-pressure guard).
 namespace {
 
 std::unique_ptr<AntiPlaneModel> direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, FluidityBC glo, FluidityBC ghi,
-                                             Form form, bool floor_active, bool sources, std::vector<double>& y) {
+                                             Form form, bool floor_active, bool sources, double P_top,
+                                             std::vector<double>& y) {
   ModelSpec s;
   s.geometry = geo;
   s.form = form;
   const int n = 7;
   s.x_axis = {geo == Geometry::axisymmetric ? 0.02 : 0.0, geo == Geometry::axisymmetric ? 0.05 : 0.03, n, Cluster::both, 1.5};
   const Axis ax(s.x_axis);
-  for (int i = 0; i < n; ++i) s.P.push_back(20.0 + 400.0 * (ax.hi() - ax.centres()[i]));
+  for (int i = 0; i < n; ++i) s.P.push_back(P_top + 400.0 * (ax.hi() - ax.centres()[i]));
   s.P_min = floor_active ? 25.0 : 0.0;  // above P in the top cells when active
   if (sources) {
     for (int i = 0; i < n; ++i) {
@@ -135,6 +137,7 @@ TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
     FB glo, ghi;
     Form form;
     bool floor, sources;
+    double P_top = 20.0;  // P at hi: 0 puts a free surface (or a moving wall, the guard) where P vanishes
   };
   const C cases[] = {
       {"axi_traction_high", Geometry::axisymmetric, {VB::velocity, 0.0}, {VB::traction, 8.0}, {}, {}, Form::dynamic, false, false},
@@ -145,11 +148,15 @@ TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
       {"planar_floor_sources", Geometry::planar, {VB::velocity, 0.0}, {VB::velocity, 1e-3}, {}, {}, Form::dynamic, true, true},
       {"axi_reduced_floor_sources", Geometry::axisymmetric, {VB::velocity, 0.01}, {VB::velocity, 0.0}, {FB::dirichlet, 0.1}, {},
        Form::reduced, true, true},
+      {"planar_free_surface_P0", Geometry::planar, {VB::velocity, 0.0}, {VB::free, 0.0}, {FB::dirichlet, 0.0}, {},
+       Form::dynamic, true, true, 0.0},
+      {"planar_moving_wall_P0", Geometry::planar, {VB::velocity, 0.0}, {VB::velocity, 1e-3}, {}, {}, Form::reduced, true,
+       false, 0.0},
   };
   for (const C& c : cases) {
     SCOPED_TRACE(c.name);
     std::vector<double> y;
-    const auto m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, y);
+    const auto m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, c.P_top, y);
     for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(*m, y, cj), 1e-4) << c.name << " cj = " << cj;
   }
 }

@@ -9,6 +9,9 @@
 //    prescribed g, floor, sources, both forms and both geometries;
 //  - solve_momentum makes the momentum rows vanish (1D and 2D); prolong reproduces fields that
 //    are linear in x and y (extrapolation at the walls included);
+//  - the face pressures: face_values is exact for linear fields at every face (walls included);
+//    a free-surface column (P linear to 0 at the surface, uniform g) is solved exactly on a
+//    stretched grid; a moving wall where P vanishes keeps a positive coefficient (the guard);
 //  - the torque balance of a split-bottom-like cell: a split-bottom-like cell (shaft and disk
 //    driven, ramp, still ring and outer wall, free top, no sources) solved to ftol = 1e-12: the
 //    torques applied through all boundary faces (-2 pi Phi on low faces, +2 pi Phi on high faces)
@@ -175,6 +178,82 @@ TEST(Prolong, ReproducesLinearFieldsIncludingTheWalls) {
         EXPECT_NEAR(yf[AntiPlaneModel::iw(fine.cell(i, j))], w(x, yy), 1e-13);
         EXPECT_NEAR(yf[AntiPlaneModel::iu(fine.cell(i, j))], u(x, yy), 1e-12);
       }
+  }
+}
+
+// face_values: exact for a field linear in x and y at every face centre of a grid stretched in
+// both directions, interior faces by interpolation, boundary faces by extrapolation.
+TEST(FaceValues, ExactForLinearFieldsAtInteriorAndBoundaryFaces) {
+  const FaceGrid grid(Geometry::axisymmetric, AxisSpec{0.01, 0.05, 6, Cluster::both, 1.5},
+                      AxisSpec{0.0, 0.02, 5, Cluster::low, 1.5, 0.0});
+  const Axis &ax = grid.x_axis(), &ay = grid.y_axis();
+  auto P = [](double x, double y) { return 3.0 + 200.0 * x - 150.0 * y; };
+  std::vector<double> cells(grid.cells());
+  for (int j = 0; j < ay.n(); ++j)
+    for (int i = 0; i < ax.n(); ++i) cells[grid.cell(i, j)] = P(ax.centres()[i], ay.centres()[j]);
+  const std::vector<double> f = face_values(grid, cells);
+  ASSERT_EQ(f.size(), grid.faces().size());
+  int boundary = 0;
+  for (const Face& F : grid.faces()) {
+    const int c = F.L >= 0 ? F.L : F.R, i = c % ax.n(), j = c / ax.n();
+    // the face centre: on an x face x_f at the row's centre, on a y face y_f at the column's centre
+    const double x = F.dir == 0 ? (F.L >= 0 ? ax.faces()[i + 1] : ax.faces()[i]) : ax.centres()[i];
+    const double y = F.dir == 1 ? (F.L >= 0 ? ay.faces()[j + 1] : ay.faces()[j]) : ay.centres()[j];
+    EXPECT_NEAR(f[F.id], P(x, y), 1e-12) << "face " << F.id;
+    boundary += !F.interior();
+  }
+  EXPECT_EQ(boundary, 2 * (ax.n() + ay.n()));
+}
+
+// The chute's momentum balance with a uniform fluidity: tau = f (H - y) and P = k (H - y), so
+// w' = (f/k) g and w is linear, w = (f/k) g y. The face pressures are exact for the linear P, so
+// solve_momentum reproduces it to round-off on a stretched grid, the top cell (whose upper
+// interior face had 3/4 of its coefficient with centre pressures) included; mu = f/k everywhere.
+TEST(SolveMomentum, FreeSurfaceColumnIsExactOnAnyGrid) {
+  const double H = 0.048, f = 2.4, k = 12.3, g = 0.7;
+  ModelSpec s;
+  s.x_axis = {0.0, H, 9, Cluster::high, 2.0};
+  const Axis ax(s.x_axis);
+  for (double y : ax.centres()) s.P.push_back(k * (H - y));
+  s.body_force.assign(ax.n(), f);
+  s.w_bc.x_lo = {{VB::velocity, 0.0}};
+  s.w_bc.x_hi = {{VB::free, 0.0}};
+  s.g_bc.x_lo = {{FB::dirichlet, 0.0}};
+  s.g_bc.x_hi = {{}};
+  const AntiPlaneModel m(s);
+  std::vector<double> y(m.size(), std::log(g));
+  m.solve_momentum(y.data());
+  const Fields fl = m.fields(y.data());
+  for (int i = 0; i < ax.n(); ++i) {
+    EXPECT_NEAR(y[AntiPlaneModel::iw(i)], f / k * g * ax.centres()[i], 1e-13 * f / k * g * H) << "cell " << i;
+    EXPECT_NEAR(fl.mu[i], f / k, 1e-12 * f / k) << "cell " << i;
+  }
+}
+
+// A moving wall where P vanishes (planar shear under gravity with P_top = 0): the extrapolated
+// wall pressure is 0, the guard keeps half the cell pressure, so the wall still drives the layer.
+TEST(SolveMomentum, MovingWallWherePressureVanishesStillDrives) {
+  const double L = 0.03, k = 12.0, V = 1e-3;
+  ModelSpec s;
+  s.x_axis = {0.0, L, 8};
+  const Axis ax(s.x_axis);
+  for (double y : ax.centres()) s.P.push_back(k * (L - y));
+  s.w_bc.x_lo = {{VB::velocity, 0.0}};
+  s.w_bc.x_hi = {{VB::velocity, V}};
+  s.g_bc.x_lo = {{}};
+  s.g_bc.x_hi = {{}};
+  s.w_scale = V;
+  const AntiPlaneModel m(s);
+  std::vector<double> y(m.size(), std::log(0.1));
+  m.solve_momentum(y.data());
+  const double tau = m.boundary_shear_stress(y.data(), Boundary::x_hi, 0);
+  // the wall coefficient with P_f = P_top cell / 2 = k h / 4 over the half cell
+  const double h = L / 8, c_wall = 0.5 * s.P.back() / (0.1 * 0.5 * h);
+  EXPECT_NEAR(tau, c_wall * (V - y[AntiPlaneModel::iw(7)]), 1e-12 * std::abs(tau));
+  EXPECT_GT(tau, 0.0);
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_GT(y[AntiPlaneModel::iw(i)], 0.0);
+    EXPECT_LT(y[AntiPlaneModel::iw(i)], V);
   }
 }
 

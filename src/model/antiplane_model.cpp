@@ -4,10 +4,11 @@
 // y[2c+1] = u_c = ln g_c (fluidity, differential). On a 1D grid the Jacobian is banded
 // (lower = upper = 3); in 2D it is sparse with the 5-point stencil of 2x2 blocks.
 //
-// Face flux Phi_f = G_f (P/g)_f dw/dn along +x or +y, with the harmonic face average of P/g
-// (G_f = r_f^3 dy on x faces, int r^3 dr on y faces in the axisymmetric torque balance; the face
-// extent in the planar case). Momentum row, divided by the sum of its face coefficients so that
-// it reads in velocity units whatever P/g is (P/g spans as many decades as g):
+// Face flux Phi_f = G_f (P/g)_f dw/dn along +x or +y, with the harmonic face average of P/g at
+// the face pressure, (P/g)_f = P_f h_f / (d_L g_L + d_R g_R) (G_f = r_f^3 dy on x faces,
+// int r^3 dr on y faces in the axisymmetric torque balance; the face extent in the planar case).
+// Momentum row, divided by the sum of its face coefficients so that it reads in velocity units
+// whatever P/g is (P/g spans as many decades as g):
 //   F_w = [ sum of oriented face fluxes + f dx dy ] / sum_faces c_f
 // Fluidity row, divided by g, dynamic form:
 //   F_g = t0 u' - A^2 d^2 lap(g)/g + mu_s - mu + b I^alpha
@@ -54,6 +55,7 @@ AntiPlaneModel::AntiPlaneModel(ModelSpec spec)
     wx_[c] = grid_.stress_weight_x(c) / spec_.P[c];
     wy_[c] = one_dimensional() ? 0.0 : grid_.stress_weight_y(c) / spec_.P[c];
   }
+  set_face_pressures();
   if (std::none_of(wbc_.begin(), wbc_.end(), [](const VelocityBC& b) { return b.kind == VelocityBC::velocity; }))
     throw InputError("at least one wall must prescribe the velocity (otherwise w is defined only up to a constant)");
 }
@@ -117,15 +119,33 @@ void AntiPlaneModel::sparsity(std::vector<long>& row_ptr, std::vector<long>& col
   }
 }
 
+// The pressure of the momentum coefficients at every face (docs/model.md section 6): linear
+// between the centres of an interior face, extrapolated linearly to a wall, so exact for the
+// hydrostatic pressure (linear in depth) on any grid. Centre pressures in a harmonic mean would
+// be first order where P vanishes at a free surface: centre values h/2 and 3h/2 (in units of the
+// pressure gradient) give 3h/4 at the top interior face instead of h. At a wall the extrapolated
+// value is kept at least half the cell's pressure, the pressure midway between a wall where P
+// vanishes and the centre, so the wall coefficient stays positive (a moving top wall at P_top = 0).
+void AntiPlaneModel::set_face_pressures() {
+  P_face_ = face_values(grid_, spec_.P);
+  const auto& faces = grid_.faces();
+  for (std::size_t k = 0; k < faces.size(); ++k) {
+    const Face& F = faces[k];
+    if (!F.interior()) P_face_[k] = std::max(P_face_[k], 0.5 * spec_.P[F.L >= 0 ? F.L : F.R]);
+  }
+}
+
+// Interior faces: the harmonic average of P/g with the face pressure, G P_f / (d_L g_L + d_R g_R);
+// wall faces: G P_f / (g d), the one-sided difference.
 FaceCoefficient AntiPlaneModel::coefficient(const Face& F, double gL, double gR) const {
-  const auto& P = spec_.P;
-  if (F.interior()) return harmonic_coefficient(F.G, F.dL * gL / P[F.L], F.dR * gR / P[F.R]);
+  const double Pf = P_face_[F.id];
+  if (F.interior()) return harmonic_coefficient(F.G * Pf, F.dL * gL, F.dR * gR);
   if (wbc_[F.bnd].kind != VelocityBC::velocity) return {};  // traction or free: no coefficient
   if (F.L < 0) {
-    const double c = wall_coefficient(F.G, P[F.R], gR, F.dR);
+    const double c = wall_coefficient(F.G, Pf, gR, F.dR);
     return {c, 0.0, -c};
   }
-  const double c = wall_coefficient(F.G, P[F.L], gL, F.dL);
+  const double c = wall_coefficient(F.G, Pf, gL, F.dL);
   return {c, -c, 0.0};
 }
 

@@ -1,7 +1,7 @@
 // The finite-volume operators of the anti-plane model on a FaceGrid (docs/model.md): the
-// harmonic face average of P/g, the one-sided wall coefficient and the Laplacian of the fluidity
-// over g, with their derivatives with respect to ln g. Header-only: they are evaluated per face
-// and per cell inside the model's loops.
+// harmonic face average of P/g (with the face pressure), the one-sided wall coefficient and the
+// Laplacian of the fluidity over g, with their derivatives with respect to ln g. Header-only:
+// they are evaluated per face and per cell inside the model's loops.
 #pragma once
 #include <array>
 #include <vector>
@@ -16,15 +16,16 @@ struct FaceCoefficient {
   double c = 0, dcL = 0, dcR = 0;
 };
 
-// G / (tL + tR) with t = d g/P on each side: the harmonic face average of P/g, exact for a
-// piecewise-constant coefficient and right across still zones where g is tiny (dt/d ln g = t).
+// G / (tL + tR): with G the face factor times the face pressure and t = d g on each side, the
+// harmonic face average of P/g, exact for a piecewise-constant g and right across still zones
+// where g is tiny (dt/d ln g = t).
 inline FaceCoefficient harmonic_coefficient(double G, double tL, double tR) {
   const double S = tL + tR, c = G / S;
   return {c, -c * tL / S, -c * tR / S};
 }
 
-// G P / (g d) of a wall face, d the distance of the cell centre from the wall (the one-sided
-// difference); its derivative with respect to ln g is minus itself.
+// G P / (g d) of a wall face, P the pressure at the wall and d the distance of the cell centre
+// from the wall (the one-sided difference); its derivative with respect to ln g is minus itself.
 inline double wall_coefficient(double G, double P, double g, double d) { return G * P / (g * d); }
 
 // lap(g)/g at the centre of cell c, and its derivatives with respect to ln g of c and of the

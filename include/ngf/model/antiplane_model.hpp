@@ -101,6 +101,7 @@ class AntiPlaneModel final : public CellPairSystem {
     std::vector<CellEval> e;
   };
   void evaluate(const double* y, State& s, bool with_mu = true) const;
+  void set_face_pressures();
   FaceCoefficient coefficient(const Face& F, double gL, double gR) const;
   FaceFlux face_flux(const Face& F, const double* y, double gL, double gR) const;
   void validate() const;
@@ -110,6 +111,7 @@ class AntiPlaneModel final : public CellPairSystem {
   std::vector<VelocityBC> wbc_;  // per boundary face (Face::bnd)
   std::vector<FluidityBC> gbc_;
   std::vector<double> P_eff_;    // max(P, P_min)
+  std::vector<double> P_face_;   // per face (Face::id): the pressure of the momentum coefficients
   std::vector<double> s_;        // sqrt(rho d^2 / P_eff)
   std::vector<double> wx_, wy_;  // face fluxes -> tau/P components at the centres
 };
