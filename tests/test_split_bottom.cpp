@@ -6,9 +6,11 @@
 //  - the dome is lower under P_top = 240.7 Pa than unconfined;
 //  - a smaller A gives a narrower band (A = 0.1 against 0.4 at H = 20 mm);
 //  - the torques balance at steady state (|T_drive + T_still| / T_drive at round-off level);
-//  - grid convergence (split_width = d): probe values converge with an observed order above 1 on
-//    three grids refined by 2; the torque too with the C1 split profile and cells clustered at
-//    the split (the linear profile's kinks limit it to first order: measured and printed).
+//  - grid convergence (split_width = d): probe values converge with an observed order above 1
+//    from 30 x 15 to 120 x 60 against 240 x 120 (their successive changes are not monotone: the
+//    error of probe 1 changes sign between 60 x 30 and 120 x 60); the torque too with the C1
+//    split profile and cells clustered at the split (the linear profile's kinks limit it to first
+//    order: measured and printed).
 #include <gtest/gtest.h>
 #include <fmt/core.h>
 
@@ -86,21 +88,19 @@ TEST(SplitBottom, TorquesBalance) {
 }
 
 TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
-  // three grids refined by 2 with the same smooth stretching: e_k = |q_k - q_{k+1}|, p = log2(e_0/e_1)
+  // grids refined by 2 with the same smooth stretching, the finest (240 x 120) the reference:
+  // e_k = |q_k - q_ref|, p = log2(e_0/e_2) / 2 over the two refinements from 30 x 15 to 120 x 60
   std::vector<RunResult> runs;
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 4; ++k) {
     const int nr = 30 << k, nz = 15 << k;
     runs.push_back(run({"geometry.H=0.031", fmt::format("grid.nr={}", nr), fmt::format("grid.nz={}", nz), "solver.ftol=1e-12"}));
     ASSERT_TRUE(runs.back().converged);
   }
-  auto order = [&](auto get) {
-    const double e0 = std::abs(get(runs[0]) - get(runs[1])), e1 = std::abs(get(runs[1]) - get(runs[2]));
-    return std::log2(e0 / e1);
-  };
   for (std::size_t k = 0; k < 4; ++k) {
-    const double p = order([&](const RunResult& r) { return probe(r, k); });
-    fmt::print("  probe {}: {:.6f} {:.6f} {:.6f}  observed order {:.2f}\n", k, probe(runs[0], k), probe(runs[1], k),
-               probe(runs[2], k), p);
+    const double ref = probe(runs[3], k), e0 = std::abs(probe(runs[0], k) - ref), e2 = std::abs(probe(runs[2], k) - ref);
+    const double p = 0.5 * std::log2(e0 / e2);
+    fmt::print("  probe {}: {:.6f} {:.6f} {:.6f} {:.6f}  observed order {:.2f}\n", k, probe(runs[0], k), probe(runs[1], k),
+               probe(runs[2], k), ref, p);
     EXPECT_GT(p, 1.0) << "probe " << k;
   }
 }
