@@ -11,7 +11,8 @@
 //          monotone because |c| pi < 1, so |dw/dx| > 0 has no kink
 //   g(x) = g0 (1 + a cos(k pi s + phi)) exp(e s)     (> 0: |a| < 1)
 //   P(x) = P0 (1 + p s)                              (P_min = 0: the floor is inactive)
-// Dirichlet velocity with the exact wall values at both ends; for g either the exact wall value
+// Dirichlet velocity with the exact wall values at both ends (or a free surface at hi, below);
+// for g either the exact wall value
 // or zero flux where g'(wall) = 0 (the cases use both kinds, on both sides). Each case is solved
 // on n = 40, 80, 160, 320 cells from the exact fields, slightly perturbed; asserted: convergence,
 // observed order p > 1.8 for both fields on the two finest pairs, finest errors < 1e-3 (so a
@@ -31,7 +32,20 @@
 // (checked). Solved on 16x12 ... 128x96; asserted: convergence, observed order > 1.8 for both
 // fields on the finest pair, small finest errors, and a falling residual of the exact state.
 // Cases: axisymmetric dynamic, axisymmetric reduced with mu crossing mu_s, planar dynamic,
-// axisymmetric dynamic on a stretched grid (interior clustering in r, low in z).
+// axisymmetric dynamic on a stretched grid (interior clustering in r, low in z), axisymmetric
+// dynamic with a free top where P = P0 (1 + p s)(1 - t)(1 + q t) vanishes.
+//
+// Free surfaces (1D and 2D): a traction-free side where P vanishes, so that the exact flux
+// (P/g) w' vanishes there while w' does not (a chute's or a split-bottom cell's free surface).
+// 1D: P = P0 (1 - s), linear (the hydrostatic profile), g zero flux there; 2D: P curved in z.
+// The errors are max norms over all cells, the cells below the surface included. (Not asserted:
+// a 1D P that vanishes with curvature, P0 (1 - s)(1 + 0.8 s), gives g at observed orders 1.4 to
+// 1.7 (reduced form, above yield) or 1.97 (dynamic, crossing), the same with exact face
+// pressures: the stress ratio at a centre, the mean of its two face fluxes over P_cell, is off by
+// tau'' h^2 / (8 P_cell), O(h/k) in the k-th cell below the surface where tau is curved there. No
+// scene has such a profile: in the chute tau/P is uniform and P linear, and mu is exact.)
+//
+// The chute (at the end): the top-cell velocity converges at second order.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -42,9 +56,14 @@
 #include <string>
 #include <vector>
 
+#include <fmt/core.h>
+
+#include "ngf/config/config.hpp"
+#include "ngf/discretization/interpolation.hpp"
 #include "ngf/mesh/grid.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/physics/rheology.hpp"
+#include "ngf/sim/simulation.hpp"
 #include "support/mms.hpp"
 
 using namespace ngf;
@@ -68,7 +87,8 @@ struct MmsCase {
   double lo = 0.0, hi = 0.02;               // domain (m)
   double V = 1e-3, c = 0.25;                // w = W0 + V (s + c sin(pi s))
   double g0 = 1.0, a = 0.5, k = 1.0, phi = 0.0, e = 0.0;  // g = g0 (1 + a cos(k pi s + phi)) e^(e s)
-  double P0 = 50.0, p = 0.5;                // P = P0 (1 + p s)
+  double P0 = 50.0, p = 0.5;                // P = P0 (1 + p s), or P0 (1 - s)(1 + p s) with free_hi
+  bool free_hi = false;                     // a free surface at hi: traction-free, P = 0 there
   FluidityBC::Kind g_lo = FluidityBC::zero_flux, g_hi = FluidityBC::zero_flux;
   bool stretched = false;                   // Cluster::both, beta = 2
   enum Regime { crossing, above } regime = crossing;  // where mu lies relative to mu_s
@@ -94,8 +114,13 @@ MmsExact exact(const MmsCase& c, double x) {
   E.g = c.g0 * C * X;
   E.gx = c.g0 * X * (Cs + c.e * C) / L;
   E.gxx = c.g0 * X * (Css + 2.0 * c.e * Cs + c.e * c.e * C) / (L * L);
-  E.P = c.P0 * (1.0 + c.p * s);
-  E.Px = c.P0 * c.p / L;
+  if (c.free_hi) {
+    E.P = c.P0 * (1.0 - s) * (1.0 + c.p * s);
+    E.Px = c.P0 * (c.p * (1.0 - s) - (1.0 + c.p * s)) / L;
+  } else {
+    E.P = c.P0 * (1.0 + c.p * s);
+    E.Px = c.P0 * c.p / L;
+  }
   return E;
 }
 
@@ -117,6 +142,7 @@ MmsProblem problem(const MmsCase& c, int n) {
   }
   p.exact = [c](double x, double) { return exact(c, x); };
   p.g_kind = {c.g_lo, c.g_hi, FB::zero_flux, FB::zero_flux};
+  if (c.free_hi) p.w_kind[static_cast<int>(Boundary::x_hi)] = VelocityBC::free;
   p.V = c.V;
   return p;
 }
@@ -166,6 +192,15 @@ MmsCase axi_crossing(Form form) {
 MmsCase stretched(MmsCase c) {
   c.name += "_stretched";
   c.stretched = true;
+  return c;
+}
+
+// A free surface at hi: traction-free, g zero flux (g' = 0 there), P vanishing there, linearly
+// for p = 0 (the hydrostatic profile of every scene).
+MmsCase free_surface(MmsCase c, double p) {
+  c.free_hi = true;
+  c.p = p;
+  c.g_hi = FluidityBC::zero_flux;
   return c;
 }
 
@@ -273,6 +308,27 @@ std::vector<MmsCase> all_cases() {
     c.name = "axi_reduced_crossing_zeroflux_dirichlet";
     v.push_back(c);
   }
+  {  // planar dynamic, crossing, free surface with P linear in depth (a chute's profile)
+    MmsCase c = free_surface(planar_crossing(Form::dynamic), 0.0);
+    c.name = "planar_dynamic_crossing_free_linear_P";
+    v.push_back(c);
+    v.push_back(stretched(c));
+  }
+  {  // planar reduced, above yield, Dirichlet g at lo, free surface with P linear in depth
+    MmsCase c;
+    c.name = "planar_reduced_above_free_linear_P";
+    c.geometry = Geometry::planar;
+    c.form = Form::reduced;
+    c.V = 3e-3;  // mu in [0.13, 0.17]
+    c.c = 0.1;
+    c.g0 = 1.0;
+    c.a = 0.2;
+    c.k = 1.0;  // g' = 0 at both ends
+    c.P0 = 50.0;
+    c.g_lo = FluidityBC::dirichlet;
+    c.regime = MmsCase::above;
+    v.push_back(free_surface(c, 0.0));
+  }
   return v;
 }
 
@@ -292,12 +348,18 @@ TEST_P(Mms, SecondOrderInBothFields) {
       ASSERT_LT(std::abs(E.gx) * (c.hi - c.lo), 1e-12 * E.g) << "zero-flux wall with g' != 0";
     }
   }
+  // a free surface: the exact flux (P/g) w' vanishes there because P does
+  if (c.free_hi) {
+    ASSERT_LT(std::abs(exact(c, c.hi).P), 1e-12 * c.P0) << "free surface with P != 0";
+  }
   double mu_min = 1e300, mu_max = 0.0, wx_min = 1e300;
   for (int j = 0; j <= 2000; ++j) {
     const double x = c.lo + (c.hi - c.lo) * j / 2000.0;
     const MmsExact E = exact(c, x);
     ASSERT_GT(E.g, 0.0);
-    ASSERT_GT(E.P, 0.0);
+    if (!(c.free_hi && j == 2000)) {
+      ASSERT_GT(E.P, 0.0);
+    }
     const MmsDerived D = mms_derived(c.geometry, m, x, E);
     mu_min = std::min(mu_min, D.mu);
     mu_max = std::max(mu_max, D.mu);
@@ -361,8 +423,9 @@ struct MmsCase2D {
   double W0 = 0.2, V = -0.15, cw = 0.2, U = 0.03, ew = 0.2, Lam = 0.01;
   // g = g0 (1 + a cos(kx pi s + px)) (1 + b cos(ky pi t + py)) (1 + e cos(pi s) cos(pi t))
   double g0 = 1.2, a = 0.2, kx = 0.75, px = 0.0, b = 0.2, ky = 0.5, py = 0.0, e = 0.1;
-  // P = P0 (1 + p s) (1 + q (1 - t))
+  // P = P0 (1 + p s) (1 + q (1 - t)), or P0 (1 + p s) (1 - t) (1 + q t) with a free top
   double P0 = 40.0, p = 0.5, q = 0.5;
+  bool free_top = false;  // y_hi traction-free, P = 0 there (the split-bottom cell's free surface)
   FB::Kind g_xlo = FB::zero_flux, g_xhi = FB::dirichlet, g_ylo = FB::zero_flux, g_yhi = FB::dirichlet;
   bool stretched = false;
   bool crossing = false;  // mu must lie on both sides of mu_s (asserted)
@@ -405,9 +468,11 @@ MmsExact exact(const MmsCase2D& c, double x, double y) {
   E.gxx = c.g0 * B * (Ass * C + 2.0 * As * Cs + A * Css) / (Lx * Lx);
   E.gyy = c.g0 * A * (Btt * C + 2.0 * Bt * Ct + B * Ctt) / (Ly * Ly);
   // pressure
-  E.P = c.P0 * (1.0 + c.p * s) * (1.0 + c.q * (1.0 - t));
-  E.Px = c.P0 * c.p * (1.0 + c.q * (1.0 - t)) / Lx;
-  E.Py = -c.P0 * (1.0 + c.p * s) * c.q / Ly;
+  const double T = c.free_top ? (1.0 - t) * (1.0 + c.q * t) : 1.0 + c.q * (1.0 - t);
+  const double Tt = c.free_top ? c.q * (1.0 - t) - (1.0 + c.q * t) : -c.q;
+  E.P = c.P0 * (1.0 + c.p * s) * T;
+  E.Px = c.P0 * c.p * T / Lx;
+  E.Py = c.P0 * (1.0 + c.p * s) * Tt / Ly;
   return E;
 }
 
@@ -427,6 +492,7 @@ MmsProblem problem(const MmsCase2D& c, int nx) {
   }
   p.exact = [c](double x, double y) { return exact(c, x, y); };
   p.g_kind = {c.g_xlo, c.g_xhi, c.g_ylo, c.g_yhi};
+  if (c.free_top) p.w_kind[static_cast<int>(Boundary::y_hi)] = VelocityBC::free;
   p.V = c.V;
   return p;
 }
@@ -484,6 +550,16 @@ std::vector<MmsCase2D> mms_cases() {
     c.crossing = true;
     v.push_back(c);
   }
+  {  // axisymmetric dynamic with a free top where P vanishes (curved in z), g zero flux there
+    MmsCase2D c;
+    c.name = "axi_dynamic_free_top";
+    c.free_top = true;
+    c.py = -0.5 * pi;  // (1 + b cos(0.5 pi (t - 1))): g_t = 0 at t = 1 only
+    c.g_ylo = FB::dirichlet;
+    c.g_yhi = FB::zero_flux;
+    c.crossing = true;
+    v.push_back(c);
+  }
   return v;
 }
 
@@ -510,6 +586,9 @@ TEST_P(Mms2D, SecondOrderInBothFields) {
     if (c.g_yhi == FB::zero_flux) {
       ASSERT_LT(std::abs(exact(c, x, c.y1).gy) * (c.y1 - c.y0), tol) << "g_y != 0 on y_hi";
     }
+    if (c.free_top) {
+      ASSERT_LT(std::abs(exact(c, x, c.y1).P), tol * c.P0) << "free top with P != 0";
+    }
   }
   double mu_min = 1e300, mu_max = 0.0, grad_min = 1e300, grad_max = 0.0;
   for (int k = 0; k <= K; ++k)
@@ -517,7 +596,9 @@ TEST_P(Mms2D, SecondOrderInBothFields) {
       const double x = c.x0 + (c.x1 - c.x0) * k / K, y = c.y0 + (c.y1 - c.y0) * l / K;
       const MmsExact E = exact(c, x, y);
       ASSERT_GT(E.g, 0.0);
-      ASSERT_GT(E.P, 0.0);
+      if (!(c.free_top && l == K)) {
+        ASSERT_GT(E.P, 0.0);
+      }
       const MmsDerived D = mms_derived(c.geometry, m, x, E);
       mu_min = std::min(mu_min, D.mu);
       mu_max = std::max(mu_max, D.mu);
@@ -561,3 +642,59 @@ INSTANTIATE_TEST_SUITE_P(Cases, Mms2D, ::testing::ValuesIn(mms_cases()),
                          [](const ::testing::TestParamInfo<MmsCase2D>& info) { return info.param.name; });
 
 }  // namespace
+
+// =============================================================================================
+// The chute's free surface
+// =============================================================================================
+
+// cases/chute.toml (P_top = 0): P and tau vanish at the free surface, mu = tan(theta) in every
+// cell. The velocity of the top cell (and the max norm over all cells) against a reference
+// extrapolated (Richardson, order 2) from 12800 and 25600 cells, interpolated linearly to the
+// coarse centres (each top centre is a face of both reference grids), relative to the surface
+// speed. With centre pressures in the face coefficients this converged at first order (the top
+// interior face had 3/4 of its coefficient on every grid); asserted: order >= 1.8 on every pair
+// of 400, 800, 1600, 3200 cells, for the top cell and the max norm.
+namespace {
+
+struct Profile {
+  std::vector<double> y, w;
+};
+
+Profile chute_profile(int n) {
+  Simulation sim(load_case_file("cases/chute.toml", {fmt::format("grid.n={}", n), "solver.ftol=1e-13"}));
+  const RunResult r = sim.run();
+  EXPECT_EQ(r.state, EndState::steady) << "n = " << n;
+  Profile p;
+  p.y = sim.model().x_axis().centres();
+  for (int i = 0; i < sim.model().cells(); ++i) p.w.push_back(r.y[AntiPlaneModel::iw(i)]);
+  return p;
+}
+
+}  // namespace
+
+TEST(ChuteFreeSurface, TopCellVelocityConvergesAtSecondOrder) {
+  const Profile r1 = chute_profile(12800), r2 = chute_profile(25600);
+  auto reference = [&](double y) { return (4.0 * interpolate(r2.y, r2.w, y) - interpolate(r1.y, r1.w, y)) / 3.0; };
+  const double w_surface = reference(r2.y.back());
+  ASSERT_GT(w_surface, 0.0);
+  std::vector<double> e_top, e_max;
+  std::printf("Chute top-cell velocity error (of the surface speed %.6e m/s):\n      n   top cell    order   max norm    order\n",
+              w_surface);
+  for (int n : {400, 800, 1600, 3200}) {
+    const Profile p = chute_profile(n);
+    double em = 0.0;
+    for (std::size_t i = 0; i < p.y.size(); ++i) em = std::max(em, std::abs(p.w[i] - reference(p.y[i])));
+    e_top.push_back(std::abs(p.w.back() - reference(p.y.back())) / w_surface);
+    e_max.push_back(em / w_surface);
+    const std::size_t l = e_top.size() - 1;
+    if (l == 0)
+      std::printf("  %5d   %.3e     -      %.3e     -\n", n, e_top[l], e_max[l]);
+    else
+      std::printf("  %5d   %.3e   %5.2f    %.3e   %5.2f\n", n, e_top[l], std::log2(e_top[l - 1] / e_top[l]), e_max[l],
+                  std::log2(e_max[l - 1] / e_max[l]));
+  }
+  for (std::size_t l = 1; l < e_top.size(); ++l) {
+    EXPECT_GE(std::log2(e_top[l - 1] / e_top[l]), 1.8) << "top cell, pair " << l;
+    EXPECT_GE(std::log2(e_max[l - 1] / e_max[l]), 1.8) << "max norm, pair " << l;
+  }
+}

@@ -67,7 +67,8 @@ ModelSpec mms_spec(const MmsProblem& p) {
   auto wall = [&](Boundary b, double x, double y) {
     const MmsExact E = p.exact(x, y);
     const FluidityBC::Kind k = p.g_kind[static_cast<int>(b)];
-    s.w_bc[b].push_back({VelocityBC::velocity, E.w});
+    const VelocityBC::Kind wk = p.w_kind[static_cast<int>(b)];
+    s.w_bc[b].push_back({wk, wk == VelocityBC::velocity ? E.w : 0.0});
     s.g_bc[b].push_back({k, k == FluidityBC::dirichlet ? E.g : 0.0});
   };
   for (double y : ay.centres()) {

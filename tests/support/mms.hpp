@@ -35,8 +35,9 @@ double mms_momentum_source(Geometry geometry, double x, const MmsExact& E);
 //             S = -[A^2 d^2 lap g - alpha (mu - mu_s)(g - g_loc)]     (mu >  mu_s)
 double mms_fluidity_source(Geometry geometry, Form form, const Material& m, double x, const MmsExact& E);
 
-// A manufactured problem: the exact velocity on every boundary face (its value at the face
-// centre), and per side (indexed by Boundary) the exact g or zero flux.
+// A manufactured problem: per side (indexed by Boundary) the exact velocity on every boundary
+// face (its value at the face centre) or a free (traction-free) side, where the exact flux
+// (P/g) dw/dn must vanish (a free surface, P = 0 there); and the exact g or zero flux.
 struct MmsProblem {
   Geometry geometry = Geometry::planar;
   Form form = Form::dynamic;
@@ -44,10 +45,12 @@ struct MmsProblem {
   AxisSpec x_axis;
   std::optional<AxisSpec> y_axis;  // none: a 1D problem
   MmsField exact;
+  std::array<VelocityBC::Kind, 4> w_kind{};  // velocity (the default) or free
   std::array<FluidityBC::Kind, 4> g_kind{};
   double V = 1.0;  // velocity scale: w_scale, and the measure of the momentum residual
 };
 // P and the sources at the cell centres; P_min = 0 (the floor inactive), mu_eps = 1e-12.
+// P may vanish on a free side (the cell centres are inside, where P > 0).
 ModelSpec mms_spec(const MmsProblem& p);
 // The exact state at the centres; `perturb` adds w (1 + 0.001 t) and ln g + 0.01 t with
 // t = sin(2 pi s + 0.3), times cos(pi t_y + 0.2) in 2D (s, t_y the relative positions).
