@@ -312,7 +312,44 @@ Fields AntiPlaneModel::fields(const double* y) const {
   return out;
 }
 
+// In 1D the flux of every face follows from that of any one face and the body forces between
+// (N_c = Phi_E - Phi_W + f V = 0), and the wall faces are where it is least well determined on a
+// clustered grid: the velocity difference across a thin wall cell is tiny, so an error that the
+// steady tolerance allows in w (ftol w_scale) is a large one in that difference. The boundary
+// fluxes are therefore carried by that balance from the face where the flux is best determined: a
+// traction or free wall (exact), else the face with the largest velocity difference.
+BoundaryData<double> AntiPlaneModel::balanced_fluxes_1d(const double* y) const {
+  const int n = cells();
+  std::vector<const Face*> fx(n + 1);
+  for (int c = 0; c < n; ++c) fx[c] = &grid_.faces()[grid_.cell_faces(c)[0]];
+  fx[n] = &grid_.faces()[grid_.cell_faces(n - 1)[1]];
+  std::vector<double> phi(n + 1);
+  int anchor = -1;
+  double best = -1.0;
+  for (int f = 0; f <= n; ++f) {
+    const Face& F = *fx[f];
+    const FaceFlux X = face_flux(F, y, F.L >= 0 ? std::exp(y[iu(F.L)]) : 0.0, F.R >= 0 ? std::exp(y[iu(F.R)]) : 0.0);
+    phi[f] = X.phi;
+    if (!F.interior() && wbc_[F.bnd].kind != VelocityBC::velocity) {
+      anchor = f;  // the wall traction itself
+      best = INFINITY;
+    } else if (const double dw = X.c > 0.0 ? std::abs(X.phi / X.c) : 0.0; dw > best) {
+      anchor = f;
+      best = dw;
+    }
+  }
+  auto body = [&](int c) { return spec_.body_force.empty() ? 0.0 : spec_.body_force[c] * grid_.momentum_volume(c); };
+  double lo = phi[anchor], hi = phi[anchor];
+  for (int c = 0; c < anchor; ++c) lo += body(c);
+  for (int c = anchor; c < n; ++c) hi -= body(c);
+  BoundaryData<double> out;
+  out[Boundary::x_lo] = {lo};
+  out[Boundary::x_hi] = {hi};
+  return out;
+}
+
 BoundaryData<double> AntiPlaneModel::boundary_fluxes(const double* y) const {
+  if (one_dimensional()) return balanced_fluxes_1d(y);
   BoundaryData<double> out;
   for (Boundary b : all_boundaries) {
     out[b].resize(grid_.boundary_size(b));
@@ -327,6 +364,7 @@ BoundaryData<double> AntiPlaneModel::boundary_fluxes(const double* y) const {
 
 double AntiPlaneModel::boundary_shear_stress(const double* y, Boundary b, int k) const {
   const Face& F = grid_.faces()[grid_.boundary_face(b, k)];
+  if (one_dimensional()) return balanced_fluxes_1d(y)[b][k] / F.trac;
   const double gL = F.L >= 0 ? std::exp(y[iu(F.L)]) : 0.0, gR = F.R >= 0 ? std::exp(y[iu(F.R)]) : 0.0;
   return face_flux(F, y, gL, gR).phi / F.trac;
 }

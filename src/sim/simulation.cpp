@@ -235,8 +235,20 @@ void Simulation::solve_transient() {
   obs.insert(obs.end(), observers_.begin(), observers_.end());
   observers_ = obs;
   for (auto& o : observers_) o->begin(*loop_);
+  // At output times between IDA's steps y is IDA's interpolant, w and ln g taken separately, and
+  // even at a step w meets momentum balance only to IDA's Newton tolerance; where a wall flux rests
+  // on a tiny velocity difference (a thin wall cell, a layer starting from rest) either error is a
+  // large one in the wall stress. Every state the observers record is therefore made consistent:
+  // w solved from momentum balance for the g of that state (linear in w, one tridiagonal solve in 1D).
+  std::vector<double> yc;
+  auto consistent = [&](const double* y) {
+    yc.assign(y, y + model_->size());
+    model_->solve_momentum(yc.data());
+    return yc.data();
+  };
   auto on_output = [&](double t, const double* y, const double* yp) {
-    for (auto& o : observers_) o->at_output(t, y, yp);
+    const double* ys = consistent(y);
+    for (auto& o : observers_) o->at_output(t, ys, yp);
   };
   auto monitor = [&](double t, const double* y, const double* yp) {
     bool stop = false;
@@ -244,10 +256,11 @@ void Simulation::solve_transient() {
     return stop;
   };
   const IdaResult r = integrate(*model_, y0_, iopt, on_output, monitor);
-  for (auto& o : observers_) o->end(r.t, r.y.data(), r.yp.data());
+  consistent(r.y.data());
+  for (auto& o : observers_) o->end(r.t, yc.data(), r.yp.data());
   ida_stats_ = r.stats;
-  y_ = r.y;
-  y_ida_ = r.y;
+  y_ = yc;
+  y_ida_ = yc;
   t_final_ = r.t;
   finish_transient(r, arrest->fired(), detector->fired());
 }

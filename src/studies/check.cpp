@@ -13,11 +13,15 @@
 //
 // Assertions:
 //  * 1 vs 2 (numerics): max |w1 - w2| / |w_wall| and max |g1 - g2| / max g2 below tol_12, and every
-//    asserted summary scalar within tol_12 (relative; w_norm probe values absolute). Both states
-//    are KINSOL-verified steady states of the same discrete equations (scaled residual <=
-//    solver.ftol), so they differ by about ftol times the condition number of the Jacobian:
-//    tol_12 = max(1e-6, 1e4 * solver.ftol) (1e-6 at the default ftol 1e-10). The erf band fit and
-//    the torque imbalance (a round-off-level number) are reported but not asserted.
+//    asserted summary scalar within tol_scalar (relative; w_norm probe values absolute, probe g
+//    relative to max g as the field). Both states are KINSOL-verified steady states of the same
+//    discrete equations (scaled residual <= solver.ftol), so their fields differ by about ftol
+//    times the condition number of the Jacobian: tol_12 = max(1e-6, 1e4 * solver.ftol) (1e-6 at
+//    the default ftol 1e-10). The reported scalars must agree better, tol_scalar = max(1e-8,
+//    100 * solver.ftol): the wall stress, torque and flow rate come from fluxes that the momentum
+//    balance carries from the best-determined face (AntiPlaneModel::boundary_fluxes), not from a
+//    thin wall cell. The erf band fit and the torque imbalance (a round-off-level number) are
+//    reported but not asserted.
 //  * 2 vs 3 (physics): max |w2 - w3| / |w_wall| <= check.max_dw_forms and max |g2 - g3| / max g2 <=
 //    check.max_dg_forms; scalars reported.
 //  * stability: the restart reaches the steady detector (no collapse to g = 0, no run-away), its end
@@ -139,6 +143,7 @@ void flatten(const nlohmann::json& j, const std::string& prefix, std::vector<std
 // Differences of the common scalars of two summaries (a - b); `tol` > 0: asserted ones are
 // checked against it.
 ojson scalar_diffs(const nlohmann::json& a, const nlohmann::json& b, double tol, bool& all_ok, double& worst) {
+  const double g_ref = b.contains("max_g_per_s") && b["max_g_per_s"].is_number() ? b["max_g_per_s"].get<double>() : 0.0;
   std::vector<std::pair<std::string, double>> fa, fb;
   flatten(a, "", fa);
   flatten(b, "", fb);
@@ -150,7 +155,8 @@ ojson scalar_diffs(const nlohmann::json& a, const nlohmann::json& b, double tol,
     if (it == fb.end()) continue;
     const double vb = it->second;
     const bool absolute = k.find("w_norm") != std::string::npos;
-    const double den = std::max({std::abs(va), std::abs(vb), 1e-300});
+    const bool probe_g = k.rfind("probes", 0) == 0 && k.find("g_per_s") != std::string::npos;
+    const double den = std::max({std::abs(va), std::abs(vb), probe_g ? g_ref : 0.0, 1e-300});
     const double diff = absolute ? std::abs(va - vb) : (va == vb ? 0.0 : std::abs(va - vb) / den);
     const bool asserted = tol > 0 && k.rfind("band_fit", 0) != 0 && k != "torque_imbalance";
     ojson e = {{"key", k}, {"a", va}, {"b", vb}, {"diff", va - vb}, {absolute ? "abs_diff" : "rel_diff", diff}};
@@ -283,7 +289,7 @@ struct Internal {
   CheckReport rep;
   CaseConfig c, base;         // the case checked (a series: its first member), and the stages' base
   std::string name, series_note;
-  double tol12 = 1e-6;
+  double tol12 = 1e-6, tol_scalar = 1e-8;
   Stage s1, s2, s3;
   const Stage* ref = nullptr;  // the dynamic steady state compared with the reduced form
   Validity val;
@@ -332,7 +338,7 @@ void compare_solvers(Internal& in) {
     j12["max_dg_over_max_g"] = in.d12.max_dg;
     j12["rms_dw_over_w_wall"] = in.d12.rms_dw;
     j12["rms_dg_over_max_g"] = in.d12.rms_dg;
-    j12["scalars"] = scalar_diffs(in.s1.out.summary, in.s2.out.summary, in.tol12, sc_ok, in.worst12);
+    j12["scalars"] = scalar_diffs(in.s1.out.summary, in.s2.out.summary, in.tol_scalar, sc_ok, in.worst12);
     j12["worst_asserted_scalar_diff"] = in.worst12;
     in.pass12 = in.d12.max_dw <= in.tol12 && in.d12.max_dg <= in.tol12 && sc_ok;
     if (!in.pass12 && (in.d12.max_dg > 0.1 || in.d12.max_dw > 0.1))
@@ -417,8 +423,8 @@ std::string report_text(const Internal& in) {
     t += fmt::format("  stage {:<8} {:<4} {:7.3f} s  {}\n", s->name, s->ok ? "ok" : "FAIL", s->seconds,
                      s->ok ? s->out.summary.value("solve_path", "") : s->error);
   if (in.have12)
-    t += fmt::format("  1 vs 2  max|dw|/w_wall {:.2e}  max|dg|/max g {:.2e}  worst scalar {:.2e}  (tol {:.1e})  {}\n",
-                     in.d12.max_dw, in.d12.max_dg, in.worst12, in.tol12, pf(in.pass12));
+    t += fmt::format("  1 vs 2  max|dw|/w_wall {:.2e}  max|dg|/max g {:.2e} (tol {:.1e})  worst scalar {:.2e} (tol {:.1e})  {}\n",
+                     in.d12.max_dw, in.d12.max_dg, in.tol12, in.worst12, in.tol_scalar, pf(in.pass12));
   else
     t += "  1 vs 2  not available  FAIL\n";
   if (in.have23)
@@ -451,6 +457,7 @@ Internal check_internal(const CaseConfig& c_in) {
   in.base = in.c;
   in.base.output.snapshots = false;
   in.tol12 = std::max(1e-6, 1e4 * in.c.solver.ftol);
+  in.tol_scalar = std::max(1e-8, 100.0 * in.c.solver.ftol);
   ojson& J = in.rep.json;
   J["case"] = in.name;
   J["scene"] = to_string(in.c.scene);
@@ -459,6 +466,9 @@ Internal check_internal(const CaseConfig& c_in) {
                      {"tol_12", in.tol12},
                      {"tol_12_rule", "max(1e-6, 1e4 * solver.ftol): two verified steady states of the same discrete "
                                      "equations differ by ftol times a condition factor"},
+                     {"tol_scalar", in.tol_scalar},
+                     {"tol_scalar_rule", "max(1e-8, 100 * solver.ftol): the reported scalars (wall stress, torque, flow "
+                                         "rate, probes; probe g relative to max g)"},
                      {"max_dw_forms", in.c.check.max_dw_forms},
                      {"max_dg_forms", in.c.check.max_dg_forms}};
   run_stages(in);

@@ -69,6 +69,7 @@ class AntiPlaneModel final : public CellPairSystem {
   Fields fields(const double* y) const;
   // Momentum flux Phi through every boundary face, oriented along +x or +y: (axisymmetric) the
   // torque through the face is 2 pi Phi; (planar) the force per unit length (1D: per unit area).
+  // 1D: carried by the momentum balance from the best-determined face (see balanced_fluxes_1d).
   BoundaryData<double> boundary_fluxes(const double* y) const;
   // Shear stress on boundary face k of side b: Phi over its traction factor (r_f^2 dy or the
   // face extent), evaluated from the discrete flux (Pa).
@@ -101,6 +102,7 @@ class AntiPlaneModel final : public CellPairSystem {
     std::vector<CellEval> e;
   };
   void evaluate(const double* y, State& s, bool with_mu = true) const;
+  BoundaryData<double> balanced_fluxes_1d(const double* y) const;
   FaceCoefficient coefficient(const Face& F, double gL, double gR) const;
   FaceFlux face_flux(const Face& F, const double* y, double gL, double gR) const;
   void validate() const;
