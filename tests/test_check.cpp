@@ -156,3 +156,23 @@ TEST(Check, WritesReportAndFields) {
   EXPECT_FALSE(r.text.empty());
   std::filesystem::remove_all(dir);
 }
+
+// On the most strongly clustered grids that ngf accepts (the largest cell close to 1e6 times the
+// smallest, cells of 1e-9 m at a wall), the direct steady solve and IDA's steady limit (polished)
+// give the same scalars to 1e-8: wall stress, torque, flow rate and probes. The wall flux comes
+// from the momentum balance carried from the best-determined face, not from the velocity
+// difference across a thin wall cell (which the steady tolerance leaves uncertain by 5e-4 of the
+// stress there).
+TEST(Check, StretchedGridsRoutesAgreeInEveryScalar) {
+  for (const char* name : {"annular", "planar_shear", "planar_shear_gravity", "chute"})
+    for (const char* cluster : {"low", "high", "both"}) {
+      SCOPED_TRACE(std::string(name) + " cluster " + cluster);
+      const CaseConfig c = load_case_file(std::string("cases/") + name + ".toml",
+                                          {std::string("grid.cluster=\"") + cluster + "\"", "grid.beta=7.6",
+                                           "check.stability=false"});
+      const CheckReport r = run_check(c);
+      ASSERT_TRUE(r.json["ida_vs_kinsol"]["available"].get<bool>()) << r.text;
+      EXPECT_TRUE(r.json["ida_vs_kinsol"]["pass"].get<bool>()) << r.text;
+      EXPECT_LE(jd(r.json, "ida_vs_kinsol", "worst_asserted_scalar_diff"), 1e-8) << r.text;
+    }
+}

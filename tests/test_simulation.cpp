@@ -169,3 +169,58 @@ TEST(Simulation, NoFlowSteadyStateIsASolverErrorWithAdvice) {
     EXPECT_NE(e.advice().find("H_stop"), std::string::npos) << e.advice();
   }
 }
+
+namespace {
+
+// Keeps the states the observers are given at the output times, and the model.
+class StateRecorder final : public Observer {
+ public:
+  void begin(const TimeLoop& loop) override { model = &loop.model; }
+  void at_output(double t, const double* y, const double*) override {
+    times.push_back(t);
+    states.emplace_back(y, y + model->size());
+  }
+  const AntiPlaneModel* model = nullptr;
+  std::vector<double> times;
+  std::vector<std::vector<double>> states;
+};
+
+// max over the momentum rows of |F_w| / w_scale at a state (those rows have no time derivative).
+double momentum_residual(const AntiPlaneModel& m, const std::vector<double>& y) {
+  std::vector<double> F(m.size());
+  EXPECT_EQ(m.residual(0.0, y.data(), nullptr, F.data()), 0);
+  double r = 0.0;
+  for (int c = 0; c < m.cells(); ++c) r = std::max(r, std::abs(F[AntiPlaneModel::iw(c)]) / m.spec().w_scale);
+  return r;
+}
+
+const Field& series(const RunResult& r, const std::string& name) {
+  for (const auto& f : r.data.series_scalars)
+    if (f.name == name) return f;
+  throw std::runtime_error("no series " + name);
+}
+
+}  // namespace
+
+// Written states between IDA's steps are IDA's interpolants; they are made consistent (w solved
+// for the written g) before any observer sees them. In a chute the wall stress is fixed by the
+// weight of the layer whatever g is, so every written wall stress ratio must be the final one; at
+// start-up (a layer nearly at rest) the interpolated velocities gave a wall stress 12 % off.
+TEST(Simulation, WrittenTransientStatesSatisfyMomentumBalance) {
+  for (const char* scene : {"chute", "planar_shear", "annular"}) {
+    SCOPED_TRACE(scene);
+    Simulation sim(small(scene, {"case.mode=transient", "grid.cluster=\"low\"", "grid.beta=4"}));
+    auto rec = std::make_shared<StateRecorder>();
+    sim.add_observer(rec);
+    const RunResult r = sim.run();
+    ASSERT_GT(rec->states.size(), 10u);
+    for (std::size_t k = 0; k < rec->states.size(); ++k)
+      EXPECT_LT(momentum_residual(*rec->model, rec->states[k]), 1e-13) << "t = " << rec->times[k];
+    EXPECT_LT(momentum_residual(sim.model(), r.y), 1e-13);
+    if (std::string(scene) == "chute") {
+      const Field& ratio = series(r, "wall_stress_ratio");
+      for (std::size_t k = 0; k < ratio.values.size(); ++k)
+        EXPECT_NEAR(ratio.values[k], ratio.values.back(), 1e-12 * ratio.values.back()) << "t = " << r.data.times[k];
+    }
+  }
+}
