@@ -47,6 +47,7 @@ add_library(ngf_core STATIC
   src/discretization/face_grid.cpp
   src/discretization/interpolation.cpp
   src/model/antiplane_model.cpp
+  src/model/linear_stability.cpp
   src/solvers/sundials_common.cpp
   src/solvers/ida_driver.cpp
   src/solvers/kinsol_driver.cpp

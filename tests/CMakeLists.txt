@@ -43,3 +43,4 @@ add_test(NAME stress_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/
 set_tests_properties(stress_smoke PROPERTIES LABELS stress TIMEOUT 300)
 add_test(NAME bench_wp_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_wp_smoke.py $<TARGET_FILE:ngf> ${CMAKE_BINARY_DIR}/wp_smoke)
 set_tests_properties(bench_wp_smoke PROPERTIES LABELS bench TIMEOUT 300)
+ngf_test(test_onset validation)
