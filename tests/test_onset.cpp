@@ -7,6 +7,13 @@
 //     a mode that decays below 1e-80 keeps every entry to relative accuracy (the twisted
 //     factorisation), where the decay ratio of the discrete recurrence is known exactly; the
 //     chute's continuous H_stop recovered at order 2 by root finding on H.
+//  2. Stress-fixed scenes at and near the onset: a chute at H/H_stop - 1 = 1e-5 ... 1e-2 on 200
+//     and 400 cells ends converged (max g growing with the distance from onset, and tending to
+//     the one-mode Galerkin amplitude a ~ lambda^(1/alpha)) where lambda_h > 0, or with the
+//     onset message where lambda_h <= 0; planar shear at a wall stress ratio of exactly mu_s
+//     fails at once with the onset message (nothing solved), at mu_s (1 + 1e-3) converges; an
+//     annulus driven by a torque just above and at its onset: converged / a message in terms of
+//     the torque, never of a chute; both forms; a transient below onset still arrests.
 #include <gtest/gtest.h>
 #include <fmt/core.h>
 
@@ -20,16 +27,20 @@
 
 #include "ngf/config/config.hpp"
 #include "ngf/discretization/operators.hpp"
+#include "ngf/errors.hpp"
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/model/linear_stability.hpp"
 #include "ngf/scenes/local_limit.hpp"
 #include "ngf/scenes/scene.hpp"
+#include "ngf/sim/simulation.hpp"
 
 using namespace ngf;
 
 namespace {
 
 using FB = FluidityBC;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // A 1D spec on [lo, hi] with the given fluidity walls; velocity wall at the low end.
 ModelSpec spec_1d(Geometry geo, const AxisSpec& ax, FB lo, FB hi, const Material& m) {
@@ -205,4 +216,186 @@ TEST(LinearStability, ChuteOnsetConvergesToHStopAtOrderTwo) {
     }
     EXPECT_LT(err.back(), 1e-4);
   }
+}
+
+// ------------------------------------------------------------ 2. stress-fixed scenes near onset
+
+namespace {
+
+CaseConfig case_of(const std::string& file, const std::vector<std::string>& sets) {
+  return load_case_file("cases/" + file, sets);
+}
+
+// lambda_h, the mode and the Galerkin amplitude of a case on its grid.
+struct Linear {
+  OnsetMode mode;
+  double amplitude = 0.0;
+};
+Linear linear_of(const CaseConfig& c) {
+  const SceneGrid sg = Scene::create(c)->discretize();
+  const AntiPlaneModel model(sg.spec);
+  const std::vector<double> mu = local_solution(sg.spec).mu;
+  Linear l;
+  l.mode = leading_mode(model, mu);
+  l.amplitude = galerkin_amplitude(model, mu, l.mode);
+  return l;
+}
+
+// The SolverError of a run that must fail (an empty what() when it succeeded).
+SolverError failure_of(const CaseConfig& c) {
+  try {
+    (void)Simulation(c).run();
+  } catch (const SolverError& e) {
+    return e;
+  }
+  return SolverError("");
+}
+
+std::vector<std::string> planar_stress(double wall_stress) {
+  return {"drive.kind=\"stress\"", "drive.wall_speed=nan", fmt::format("drive.wall_stress={:.17g}", wall_stress)};
+}
+std::vector<std::string> annular_torque(double torque) {
+  return {"drive.kind=\"torque\"", "drive.inner_speed=nan", fmt::format("drive.inner_torque={:.17g}", torque)};
+}
+
+}  // namespace
+
+// A chute just above H_stop: converged where the discrete lambda_h > 0, with max g growing with
+// the distance from onset and tending to the one-mode Galerkin amplitude (its relative error
+// falling with lambda_h); else the onset message with the discrete and the continuous onset.
+TEST(NearOnset, ChuteJustAboveHStop) {
+  const CaseConfig base = load_case_file("cases/chute.toml");
+  const double H_stop = chute_h_stop(base.material, base.geometry.theta_deg);
+  for (int n : {200, 400}) {
+    double g_prev = 0.0;
+    std::vector<double> galerkin_err;
+    for (double delta : {1e-5, 1e-4, 1e-3, 1e-2}) {
+      SCOPED_TRACE(fmt::format("n = {}, H/H_stop - 1 = {:g}", n, delta));
+      const CaseConfig c = load_case_file("cases/chute.toml", chute_sets(H_stop * (1.0 + delta), n));
+      const Linear lin = linear_of(c);
+      if (!lin.mode.unstable()) {
+        const SolverError e = failure_of(c);
+        EXPECT_TRUE(contains(e.what(), "no flowing steady state")) << e.what();
+        EXPECT_TRUE(contains(e.advice(), "within the discretisation error of onset")) << e.advice();
+        EXPECT_TRUE(contains(e.advice(), "the continuous H_stop")) << e.advice();
+        continue;
+      }
+      const RunResult r = Simulation(c).run();
+      EXPECT_TRUE(r.converged);
+      EXPECT_EQ(r.state, EndState::steady);
+      const double g_max = r.summary.at("max_g_per_s").get<double>();
+      EXPECT_GT(g_max, g_prev);
+      g_prev = g_max;
+      galerkin_err.push_back(std::abs(g_max / lin.amplitude - 1.0));
+    }
+    ASSERT_GE(galerkin_err.size(), 3u);
+    for (std::size_t k = 0; k + 1 < galerkin_err.size(); ++k) EXPECT_LT(galerkin_err[k], galerkin_err[k + 1]);
+    EXPECT_LT(galerkin_err.front(), 1e-2);
+  }
+}
+
+TEST(NearOnset, ChuteBelowTheDiscreteOnsetOfACoarseGrid) {
+  // 20 cells clustered at the free surface put the discrete onset ~2e-4 above H_stop: H = H_stop
+  // (1 + 1e-5) is below it
+  const CaseConfig base = load_case_file("cases/chute.toml");
+  const double H_stop = chute_h_stop(base.material, base.geometry.theta_deg);
+  const Stretch st{Cluster::high, 2.0};
+  const CaseConfig c = load_case_file("cases/chute.toml", chute_sets(H_stop * (1.0 + 1e-5), 20, st));
+  ASSERT_FALSE(linear_of(c).mode.unstable());
+  const SolverError e = failure_of(c);
+  EXPECT_TRUE(contains(e.what(), "nothing was solved")) << e.what();
+  EXPECT_TRUE(contains(e.advice(), "on this grid (20 cells) the onset of flow is at H = ")) << e.advice();
+  EXPECT_TRUE(contains(e.advice(), "within the discretisation error of onset")) << e.advice();
+  EXPECT_TRUE(contains(e.advice(), fmt::format("the continuous H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m",
+                                               H_stop)))
+      << e.advice();
+  EXPECT_TRUE(contains(e.advice(), "refine the grid")) << e.advice();
+  EXPECT_FALSE(contains(e.advice(), "transient")) << e.advice();
+  // the onset it names is the discrete one
+  const double H_c = chute_discrete_onset(20, H_stop, st);
+  EXPECT_GT(H_c, H_stop * (1.0 + 1e-4));
+  EXPECT_TRUE(contains(e.advice(), fmt::format("H = {:.6g} m", H_c))) << e.advice() << " vs " << H_c;
+  // refined 16 times the same layer flows
+  const RunResult r = Simulation(load_case_file("cases/chute.toml", chute_sets(H_stop * (1.0 + 1e-5), 320, st))).run();
+  EXPECT_TRUE(r.converged);
+}
+
+// Planar shear driven at a wall stress ratio of exactly mu_s: the onset itself, g = 0 the only
+// steady state, said at once; at mu_s (1 + 1e-3) the homogeneous weak flow g = g_loc.
+TEST(NearOnset, PlanarShearAtAndJustAboveTheYieldStress) {
+  const CaseConfig probe = load_case_file("cases/planar_shear.toml");
+  const double tau_s = probe.material.mu_s * probe.pressure.P_top;
+  for (const std::string form : {"dynamic", "reduced"}) {
+    SCOPED_TRACE(form);
+    const SolverError e = failure_of(case_of("planar_shear.toml", [&] {
+      auto s = planar_stress(tau_s);
+      s.push_back("case.form=\"" + form + "\"");
+      return s;
+    }()));
+    EXPECT_TRUE(contains(e.what(), "no flowing steady state")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "nothing was solved")) << e.what();
+    EXPECT_TRUE(contains(e.advice(), "equals mu_s")) << e.advice();
+    EXPECT_TRUE(contains(e.advice(), "this is the onset of flow, g = 0 is the only steady state")) << e.advice();
+    EXPECT_FALSE(contains(e.advice(), "transient")) << e.advice();
+  }
+  const CaseConfig c = case_of("planar_shear.toml", planar_stress(tau_s * (1.0 + 1e-3)));
+  const RunResult r = Simulation(c).run();
+  EXPECT_TRUE(r.converged);
+  const Material& m = c.material;
+  const double mu = m.mu_s * (1.0 + 1e-3);
+  const double g_loc = rheology::g_loc(m, mu, c.pressure.P_top);
+  EXPECT_NEAR(r.summary.at("max_g_per_s").get<double>() / g_loc, 1.0, 1e-8);
+  EXPECT_NEAR(linear_of(c).amplitude / g_loc, 1.0, 1e-10) << "uniform: the one-mode projection is exact";
+}
+
+// An annulus driven by a torque: the inner wall stress ratio at mu_s is the onset's lower bound
+// (mu falls as (R_i/r)^2, so g = 0 is stable); just above the discrete onset torque it flows.
+TEST(NearOnset, AnnulusDrivenByATorque) {
+  const CaseConfig probe = load_case_file("cases/annular.toml");
+  const double Ri = probe.geometry.R_i;
+  const double T_s = probe.material.mu_s * 2.0 * std::numbers::pi * Ri * Ri * probe.pressure.P_top;
+  // the discrete onset torque on the default grid
+  auto flows = [&](double T) { return linear_of(case_of("annular.toml", annular_torque(T))).mode.unstable(); };
+  double lo = T_s, hi = 2.0 * T_s;
+  ASSERT_FALSE(flows(lo));
+  ASSERT_TRUE(flows(hi));
+  while (hi - lo > 1e-12 * hi) (flows(0.5 * (lo + hi)) ? hi : lo) = 0.5 * (lo + hi);
+  for (double T : {T_s, 0.5 * (T_s + lo)}) {
+    SCOPED_TRACE(fmt::format("T = {:.9g} (T_s = {:.9g}, onset {:.9g})", T, T_s, hi));
+    const SolverError e = failure_of(case_of("annular.toml", annular_torque(T)));
+    EXPECT_TRUE(contains(e.what(), "no flowing steady state")) << e.what();
+    EXPECT_TRUE(contains(e.advice(), "inner wall stress ratio")) << e.advice();
+    EXPECT_TRUE(contains(e.advice(), "|drive.inner_torque| = ")) << e.advice();
+    EXPECT_TRUE(contains(e.advice(), T == T_s ? "equals mu_s" : "only in a layer too thin")) << e.advice();
+    EXPECT_FALSE(contains(e.advice(), "chute")) << e.advice();
+    EXPECT_FALSE(contains(e.advice(), "transient")) << e.advice();
+  }
+  for (const std::string form : {"dynamic", "reduced"}) {
+    SCOPED_TRACE(form);
+    auto sets = annular_torque(hi * (1.0 + 1e-3));
+    sets.push_back("case.form=\"" + form + "\"");
+    const RunResult r = Simulation(case_of("annular.toml", sets)).run();
+    EXPECT_TRUE(r.converged);
+    EXPECT_EQ(r.state, EndState::steady);
+  }
+}
+
+// The reduced form starts from the dynamic state near onset too; below onset its dynamic start
+// does not exist, and a transient still arrests.
+TEST(NearOnset, ReducedFormAndTransientBelowOnset) {
+  const CaseConfig base = load_case_file("cases/chute.toml");
+  const double H_stop = chute_h_stop(base.material, base.geometry.theta_deg);
+  const RunResult r = Simulation(case_of("chute.toml", {fmt::format("geometry.H={:.17g}", H_stop * 1.001),
+                                                         "case.form=\"reduced\""}))
+                          .run();
+  EXPECT_TRUE(r.converged);
+  const std::vector<std::string> thin = {fmt::format("geometry.H={:.17g}", H_stop * 0.99), "grid.n=100"};
+  auto sets = thin;
+  sets.push_back("case.form=\"reduced\"");
+  const SolverError e = failure_of(case_of("chute.toml", sets));
+  EXPECT_TRUE(contains(e.advice(), "below H_stop")) << e.advice();
+  sets = thin;
+  sets.push_back("case.mode=\"transient\"");
+  const RunResult t = Simulation(case_of("chute.toml", sets)).run();
+  EXPECT_EQ(t.state, EndState::arrested);
 }

@@ -1,6 +1,7 @@
 // Annular Couette flow (docs/model.md section 5): r in [R_i, R_o], the inner wall driven by a
 // speed or a torque per unit height, the outer wall at rest, P = P_top uniform (no gravity), so
 // that mu = mu_w (R_i/r)^2 and the material creeps beyond the yield radius.
+#include <cmath>
 #include <numbers>
 
 #include "column_scene.hpp"
@@ -15,6 +16,17 @@ class Annular final : public detail::ColumnScene {
   explicit Annular(const CaseConfig& c) : ColumnScene(c, make_layout(c)) {}
 
  private:
+  // A torque T per unit height fixes the stress ratio T / (2 pi R_i^2 P) at the inner wall, its
+  // largest (mu falls as (R_i/r)^2).
+  std::string onset_reason(const SceneGrid& sg) const override {
+    if (c_.drive.kind != DriveKind::torque) return ColumnScene::onset_reason(sg);
+    const double Ri = c_.geometry.R_i;
+    const double ratio = std::abs(c_.drive.inner_torque) / (2.0 * std::numbers::pi * Ri * Ri * c_.pressure.P_top);
+    return wall_drive_reason(sg, "the inner wall stress ratio |drive.inner_torque| / (2 pi R_i^2 P)", ratio,
+                             "|drive.inner_torque|", c_.drive.inner_torque, "N m/m",
+                             [](CaseConfig& c, double k) { c.drive.inner_torque *= k; });
+  }
+
   static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::axisymmetric;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fmt/core.h>
 #include <numbers>
+#include <optional>
 
 #include "column_scene.hpp"
 #include "factories.hpp"
@@ -28,17 +29,30 @@ class Chute final : public detail::ColumnScene {
     return 0.5 * std::numbers::pi * m.A * m.d / std::sqrt(tan_theta() - m.mu_s);
   }
 
-  std::string onset_reason() const override {
+  // tan(theta) <= mu_s, or H below the discrete onset of this grid (against the continuous H_stop
+  // where its formula holds).
+  std::string onset_reason(const SceneGrid& /*sg*/) const override {
     const Material& m = c_.material;
     if (tan_theta() <= m.mu_s)
       return fmt::format("tan(theta) = {:.4g} <= mu_s = {:.4g}: the stress ratio stays below yield in a layer of any "
                          "thickness, g = 0 is the only steady state; tilt the chute beyond atan(mu_s) = {:.4g} deg",
                          tan_theta(), m.mu_s, std::atan(m.mu_s) * 180.0 / std::numbers::pi);
-    if (h_stop_applies() && c_.geometry.H < h_stop())
-      return fmt::format("H = {:.4g} m is below H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.4g} m: the layer "
-                         "arrests (g = 0 is the only steady state); a thicker layer or a steeper chute flows",
-                         c_.geometry.H, h_stop());
-    return {};
+    const double H = c_.geometry.H;
+    const std::optional<double> k = onset_factor([](CaseConfig& c, double f) { c.geometry.H *= f; });
+    const std::string onset = k ? fmt::format("on this grid ({} cells) the onset of flow is at H = {:.6g} m", grid().nx, *k * H)
+                                : std::string("no onset of flow found on this grid");
+    if (!h_stop_applies())
+      return fmt::format("H = {:.6g} m is below the onset of flow: {} (H_stop has no closed form with P_top > 0); g = 0 "
+                         "is the only steady state; a thicker layer or a steeper chute flows",
+                         H, onset);
+    if (H < h_stop())
+      return fmt::format("H = {:.6g} m is below H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m ({}): the "
+                         "layer arrests, g = 0 is the only steady state; a thicker layer or a steeper chute flows",
+                         H, h_stop(), onset);
+    return fmt::format("{} (the continuous H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m); H = {:.6g} m "
+                       "(H/H_stop - 1 = {:.3g}) is within the discretisation error of onset: g = 0 is the only steady "
+                       "state on this grid; refine the grid (the discrete onset moves as h^2) or thicken the layer",
+                       onset, h_stop(), H, H / h_stop() - 1.0);
   }
 
   std::string describe_extra() const override {

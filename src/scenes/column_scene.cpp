@@ -8,6 +8,7 @@
 
 #include "ngf/discretization/interpolation.hpp"
 #include "ngf/errors.hpp"
+#include "ngf/model/linear_stability.hpp"
 
 namespace ngf::detail {
 
@@ -43,6 +44,24 @@ std::vector<double> creep_estimate(const Material& mat, const Axis& axis, const 
   return g;
 }
 
+// The state of fluidity exp(ln_g) with the velocities of momentum balance for it (mu = tau/P).
+std::vector<double> consistent_state(const AntiPlaneModel& model, const std::vector<double>& ln_g) {
+  std::vector<double> y(2L * model.cells());
+  for (int i = 0; i < model.cells(); ++i) y[AntiPlaneModel::iu(i)] = ln_g[i];
+  model.solve_momentum(y.data());
+  return y;
+}
+
+// The steady residual max-norm of a state, each row over its scale (the measure of solver.ftol).
+double steady_residual(const AntiPlaneModel& model, const std::vector<double>& y) {
+  std::vector<double> F(y.size()), scale(y.size());
+  if (model.residual(0.0, y.data(), nullptr, F.data()) != 0) return INFINITY;
+  model.residual_scales(scale.data());
+  double r = 0.0;
+  for (std::size_t k = 0; k < y.size(); ++k) r = std::max(r, std::abs(F[k]) / scale[k]);
+  return r;
+}
+
 }  // namespace
 
 // What every 1D scene takes from the case and its geometry alike: the fluidity conditions of
@@ -56,10 +75,17 @@ ColumnScene::ColumnScene(CaseConfig c, ColumnLayout layout) : Scene(std::move(c)
   layout_.g_hi = fluidity_bc(c_.fluidity.bc_hi, c_.fluidity.g_hi);
 }
 
-// Sequencing: a 4 times coarser grid while the grid has more than 100 cells.
+// Sequencing: a 4 times coarser grid while the grid has more than 100 cells. Not for a
+// stress-fixed scene whose first guess is the leading mode (near the onset: the flowing branch's
+// amplitude ~ lambda^(1/alpha) moves with the discrete onset, which moves as h^2, so a coarse
+// solution is a worse start), nor below a coarse grid's own onset (no flowing state there).
 std::optional<GridSize> ColumnScene::coarser(const GridSize& g) const {
   if (!c_.solver.sequencing || g.nx <= 100) return std::nullopt;
-  return GridSize{g.nx / 4, 0};
+  const GridSize gc{g.nx / 4, 0};
+  // (the leading mode on this grid starts Newton better than a coarse solution: 1 to 5 iterations)
+  if (stress_fixed() && discretize(g, Form::dynamic).estimate_is_mode) return std::nullopt;
+  if (stress_fixed() && !(discretize(gc, Form::dynamic).onset_lambda > 0.0)) return std::nullopt;
+  return gc;
 }
 
 double ColumnScene::P_drive_wall() const {
@@ -112,15 +138,40 @@ SceneGrid ColumnScene::discretize(const GridSize& g, Form form) const {
 
   // velocities consistent with the fluidity, so that mu = tau/P from the start
   const AntiPlaneModel model(s);
-  auto state = [&](const std::vector<double>& gv) {
-    std::vector<double> y(2L * n);
-    for (int i = 0; i < n; ++i) y[AntiPlaneModel::iu(i)] = std::log(gv[i]);
-    model.solve_momentum(y.data());
-    return y;
-  };
-  out.y_estimate = state(creep_estimate(m, axis, loc, out.g_nominal));
-  set_initial(out, [&](double g0) { return state(std::vector<double>(n, g0)); });
+  std::vector<double> g_est = creep_estimate(m, axis, loc, out.g_nominal);
+  for (double& v : g_est) v = std::log(v);
+  out.y_estimate = consistent_state(model, g_est);
+  if (stress_fixed()) onset_start(out, model, loc, form);
+  set_initial(out, [&](double g0) { return consistent_state(model, std::vector<double>(n, std::log(g0))); });
   return out;
+}
+
+bool ColumnScene::stress_fixed() const {
+  const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
+  const auto g0_steady = [](const FluidityBC& b) { return b.kind == FluidityBC::zero_flux || b.value == 0.0; };
+  return !moving(layout_.w_lo) && !moving(layout_.w_hi) && g0_steady(layout_.g_lo) && g0_steady(layout_.g_hi);
+}
+
+// The linear stability of g = 0 on this grid. Above the onset the first guess of the dynamic form
+// is the better, by the scaled residual max-norm of the solve's tolerance, of the local estimate
+// and the leading mode at its one-mode Galerkin amplitude, g = a phi (with the velocity scale of
+// that state). Near the onset the flowing branch is weak, of amplitude ~ lambda^(1/alpha), and the
+// local estimate (g_loc where mu > mu_s) is decades too fluid; far above it, where g follows g_loc
+// (a strong stress drive on a varying pressure), the local estimate is the better one.
+void ColumnScene::onset_start(SceneGrid& out, const AntiPlaneModel& model, const LocalSolution& loc, Form form) const {
+  const OnsetMode om = leading_mode(model, loc.mu);
+  out.onset_lambda = std::abs(om.lambda) <= om.lambda_error ? 0.0 : om.lambda;
+  if (!om.unstable() || form != Form::dynamic) return;
+  const double ln_a = std::log(galerkin_amplitude(model, loc.mu, om));
+  std::vector<double> ln_g(model.cells());
+  for (int i = 0; i < model.cells(); ++i) ln_g[i] = ln_a + std::max(om.log_mode[i], std::log(1e-30));
+  std::vector<double> y = consistent_state(model, ln_g);
+  if (!(steady_residual(model, y) < steady_residual(model, out.y_estimate))) return;
+  out.y_estimate = std::move(y);
+  out.estimate_is_mode = true;
+  double w_max = 0.0;
+  for (int i = 0; i < model.cells(); ++i) w_max = std::max(w_max, std::abs(out.y_estimate[AntiPlaneModel::iw(i)]));
+  if (w_max > 0.0) out.spec.w_scale = w_max;
 }
 
 ColumnScene::WallScalars ColumnScene::wall_scalars(const AntiPlaneModel& m, const double* y) const {
@@ -212,20 +263,79 @@ void ColumnScene::report(const AntiPlaneModel& m, const std::vector<double>& y, 
   }
 }
 
-// Why a 1D scene has no flowing steady state, from what is known before any solve: the stress
-// ratio that momentum balance fixes for a stress or gravity drive, and (chute) H_stop.
-std::string ColumnScene::no_flow_advice(const std::string& fallback) const {
-  if (std::string r = onset_reason(); !r.empty()) return r;
+// Why a 1D scene has no flowing steady state. Where the case fixes the stress ratio, linear
+// stability tells on the case's grid: the scene's reason when g = 0 is stable, else a flowing
+// state exists and the solver lost it. A moving wall keeps the layer sheared.
+std::string ColumnScene::no_flow_advice(const std::string& /*fallback*/) const {
   const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
-  if (moving(layout_.w_lo) || moving(layout_.w_hi)) return fallback;
-  const SceneGrid sg = discretize(grid(), c_.form);
+  if (moving(layout_.w_lo) || moving(layout_.w_hi))
+    return "a wall moving at a prescribed speed keeps the layer sheared, so the collapse towards g = 0 is a failure of "
+           "the solve, not an arrest: try a finer or less stretched grid, or initial.kind = \"estimate\"";
+  if (!stress_fixed())
+    return "the fluidity prescribed at a wall (g > 0) rules g = 0 out as a steady state, so the collapse towards it is "
+           "a failure of the solve: try a finer or less stretched grid, or initial.kind = \"estimate\"";
+  const SceneGrid sg = discretize(grid(), Form::dynamic);
+  if (!(sg.onset_lambda > 0.0)) return onset_reason(sg);
+  return fmt::format("g = 0 is unstable on this grid (leading growth rate {:.3g}/t0 > 0 of the linearised fluidity "
+                     "equation), so a flowing steady state exists and the solve lost it: try a finer or less "
+                     "stretched grid, or initial.kind = \"estimate\"",
+                     sg.onset_lambda);
+}
+
+// The largest stress ratio that the drive fixes, against mu_s.
+std::string ColumnScene::onset_reason(const SceneGrid& sg) const {
+  const double mu_s = c_.material.mu_s;
   const LocalSolution loc = local_solution(sg.spec);
   const double mu_max = *std::max_element(loc.mu.begin(), loc.mu.end());
-  if (mu_max <= c_.material.mu_s)
-    return fmt::format("the stress ratio that the drive fixes is at most {:.4g} <= mu_s = {:.4g} everywhere: below "
+  if (mu_max <= mu_s)
+    return fmt::format("the stress ratio that the drive fixes is at most {:.6g} <= mu_s = {:.6g} everywhere: below "
                        "yield, g = 0 is the only steady state; drive harder",
-                       mu_max, c_.material.mu_s);
-  return fallback;
+                       mu_max, mu_s);
+  return fmt::format("the stress ratio that the drive fixes exceeds mu_s = {:.6g} (up to {:.6g}) only where the "
+                     "non-local term keeps g = 0 stable: on this grid its leading growth rate is {:.3g}/t0 <= 0, g = 0 "
+                     "is the only steady state; drive harder",
+                     mu_s, mu_max, sg.onset_lambda);
+}
+
+std::optional<double> ColumnScene::onset_factor(const std::function<void(CaseConfig&, double)>& scale) const {
+  const auto flows = [&](double k) {
+    CaseConfig c = c_;
+    scale(c, k);
+    const auto scene = Scene::create(c);
+    return scene->discretize(grid(), Form::dynamic).onset_lambda > 0.0;
+  };
+  double lo = 1.0, hi = 2.0;
+  for (int i = 0; !flows(hi); ++i) {
+    if (i == 30) return std::nullopt;
+    lo = hi;
+    hi *= 2.0;
+  }
+  while (hi - lo > 1e-10 * hi) {
+    const double mid = 0.5 * (lo + hi);
+    (flows(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+std::string ColumnScene::wall_drive_reason(const SceneGrid& sg, const std::string& ratio_name, double ratio,
+                                           const std::string& drive_name, double drive, const std::string& unit,
+                                           const std::function<void(CaseConfig&, double)>& scale) const {
+  const double mu_s = c_.material.mu_s;
+  const std::optional<double> k = onset_factor(scale);
+  const std::string flows =
+      k ? fmt::format("{} = {:.6g} {} and above flows on this grid", drive_name, *k * std::abs(drive), unit)
+        : std::string("drive harder");
+  const std::string head = fmt::format("{} = {:.6g}", ratio_name, ratio);
+  if (ratio < mu_s * (1.0 - 1e-12))
+    return fmt::format("{} is below mu_s = {:.6g}: below yield everywhere, g = 0 is the only steady state; {}", head,
+                       mu_s, flows);
+  if (ratio <= mu_s * (1.0 + 1e-12))
+    return fmt::format("{} equals mu_s = {:.6g}: this is the onset of flow, g = 0 is the only steady state (the flowing "
+                       "branch starts above: {})",
+                       head, mu_s, flows);
+  return fmt::format("{} exceeds mu_s = {:.6g} only in a layer too thin for the non-local term: on this grid g = 0 is "
+                     "linearly stable (leading growth rate {:.3g}/t0) and the only steady state; {}",
+                     head, mu_s, sg.onset_lambda, flows);
 }
 
 std::string ColumnScene::describe() const {

@@ -3,6 +3,8 @@
 // diagnostics. A 1D scene says only what differs: axis, pressure, body force and walls.
 // Internal to scenes/.
 #pragma once
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,8 +51,23 @@ class ColumnScene : public Scene {
   ColumnScene(CaseConfig c, ColumnLayout layout);
   // Scene-specific lines of `ngf describe` (a chute's H_stop).
   virtual std::string describe_extra() const { return {}; }
-  // Scene-specific reason for no flowing state (chute: tan(theta) <= mu_s, H < H_stop).
-  virtual std::string onset_reason() const { return {}; }
+  // The case fixes the stress ratio: no velocity wall moves, so mu follows from momentum balance
+  // alone, whatever g is; and g = 0 is a steady state (no prescribed g > 0). Then the linear
+  // stability of g = 0 (model/linear_stability.hpp) tells before any solve whether it flows.
+  bool stress_fixed() const;
+  // Why a stress-fixed scene has no flowing steady state on grid `sg` (its onset_lambda <= 0), in
+  // terms of what sets its stress ratio (chute: H against the discrete and continuous H_stop;
+  // planar shear and annulus: the wall stress ratio of the drive). The default names the largest
+  // stress ratio.
+  virtual std::string onset_reason(const SceneGrid& sg) const;
+  // The factor k >= 1 by which `scale` (applied to a copy of the case) must multiply the drive
+  // for g = 0 to lose stability on the case's grid (bisection; nullopt if none below 2^30).
+  std::optional<double> onset_factor(const std::function<void(CaseConfig&, double)>& scale) const;
+  // onset_reason of a scene driven by a stress at a wall: `ratio_name` (its value `ratio`) against
+  // mu_s, and the drive (`drive_name` = `drive` `unit`) that flows on this grid.
+  std::string wall_drive_reason(const SceneGrid& sg, const std::string& ratio_name, double ratio,
+                                const std::string& drive_name, double drive, const std::string& unit,
+                                const std::function<void(CaseConfig&, double)>& scale) const;
 
   const ColumnLayout& layout() const { return layout_; }
   double P_drive_wall() const;   // pressure at the reported wall (Pa)
@@ -61,6 +78,9 @@ class ColumnScene : public Scene {
   };
   WallScalars wall_scalars(const AntiPlaneModel& m, const double* y) const;
   std::vector<double> probes() const;  // positions (m)
+  // onset_lambda of `out`, and above the onset the first guess from the leading mode where it is
+  // the better start.
+  void onset_start(SceneGrid& out, const AntiPlaneModel& model, const LocalSolution& loc, Form form) const;
 
   ColumnLayout layout_;
 };

@@ -1,6 +1,8 @@
 // Planar shear (docs/model.md section 5): y in [0, L], the wall y = 0 at rest, the wall y = L
 // driven by a speed or a shear stress; P = P_top, plus the weight phi drho G (L - y) of the layer
 // with pressure.gravity (a creeping zone below the sheared layer).
+#include <cmath>
+
 #include "column_scene.hpp"
 #include "factories.hpp"
 
@@ -13,6 +15,15 @@ class PlanarShear final : public detail::ColumnScene {
   explicit PlanarShear(const CaseConfig& c) : ColumnScene(c, make_layout(c)) {}
 
  private:
+  // A stress drive fixes the stress ratio |wall_stress| / P at the driving wall (its largest).
+  std::string onset_reason(const SceneGrid& sg) const override {
+    const double P = P_drive_wall();
+    if (c_.drive.kind != DriveKind::stress || !(P > 0.0)) return ColumnScene::onset_reason(sg);
+    return wall_drive_reason(sg, "the wall stress ratio |drive.wall_stress| / P", std::abs(c_.drive.wall_stress) / P,
+                             "|drive.wall_stress|", c_.drive.wall_stress, "Pa",
+                             [](CaseConfig& c, double k) { c.drive.wall_stress *= k; });
+  }
+
   static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::planar;

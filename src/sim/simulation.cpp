@@ -178,6 +178,15 @@ Simulation::Sequenced Simulation::steady_sequenced(const GridSize& g, Form form,
 }
 
 void Simulation::solve_steady() {
+  // Where the case fixes the stress ratio, the linear stability of g = 0 decides before any solve
+  // (docs/model.md section 6): at or below the onset the dynamic form has no flowing steady state.
+  const bool dynamic_solve = c_.form == Form::dynamic || c_.solver.reduced_start == ReducedStart::dynamic;
+  if (dynamic_solve && grid_->onset_lambda <= 0.0)
+    throw SolverError(fmt::format("no flowing steady state: g = 0 is linearly stable on this grid (leading growth rate "
+                                  "{:.3g}/t0 <= 0 of the linearised fluidity equation), so it is the only steady state "
+                                  "of the dynamic form; nothing was solved",
+                                  grid_->onset_lambda),
+                      0, 0.0, scene_->no_flow_advice(""));
   KinsolResult r;
   try {
     if (c_.form == Form::reduced && c_.solver.reduced_start == ReducedStart::dynamic) {
@@ -213,7 +222,8 @@ void Simulation::solve_steady() {
   }
   y_ = r.y;
   kin_stats_ = r.stats;
-  if (max_log_g(y_.data(), model_->size()) < arrest_log_g_)
+  // (above the onset of a stress-fixed scene a converged state is the flow, however weak)
+  if (!(grid_->onset_lambda > 0.0) && max_log_g(y_.data(), model_->size()) < arrest_log_g_)
     throw SolverError("the steady solve landed on g = 0 (no flow): max g is below solver.arrest_ratio times "
                       "the nominal fluidity",
                       0, 0.0, scene_->no_flow_advice("the scene is below its flow onset; run mode = "

@@ -3,6 +3,7 @@
 // initial state, and its own diagnostics and outputs. The Simulation (sim/) runs any scene the
 // same way; a new scene is one class here and one line in Scene::create.
 #pragma once
+#include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -34,6 +35,12 @@ struct SceneGrid {
   std::vector<double> y_estimate;  // the scene's own estimate (= y0 unless initial.kind = uniform)
   std::string initial_desc;        // what y0 is, for the solve path ("estimate", "uniform g = ...")
   bool y0_is_estimate = true;      // y0 is the scene's estimate (not a uniform or given state)
+  // Where the case fixes the stress ratio (a 1D scene with no moving velocity wall): the leading
+  // eigenvalue of the fluidity equation linearised about g = 0 on this grid (1/t0 units; 0 within
+  // its round-off bound), > 0 iff the dynamic form has a flowing steady state (docs/model.md section 6).
+  // NaN where the scene cannot tell before a solve.
+  double onset_lambda = NAN;
+  bool estimate_is_mode = false;   // y_estimate is the leading mode of g = 0 at its one-mode amplitude
 };
 
 // A named scalar of a state, with its unit (a time-series entry of a transient).
