@@ -46,3 +46,4 @@ add_test(NAME bench_wp_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/
 set_tests_properties(bench_wp_smoke PROPERTIES LABELS bench TIMEOUT 300)
 add_test(NAME output_transaction COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_output_transaction.py $<TARGET_FILE:ngf> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/output_transaction)
 set_tests_properties(output_transaction PROPERTIES LABELS stress TIMEOUT 300)
+ngf_test(test_onset validation)
