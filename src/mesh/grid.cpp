@@ -53,7 +53,7 @@ Axis::Axis(const AxisSpec& spec) {
   // Beyond this the fluidity rows mix terms of very different size and Newton meets round-off.
   if (max_width() > 1e6 * min_width())
     throw InputError(fmt::format("grid: stretching too strong: the largest cell is {:.3g} times the smallest (at most 1e6); "
-                                 "lower the stretching strength (grid.beta, grid.r_beta or grid.z_beta)",
+                                 "lower the stretching strength (grid.beta; split_bottom: grid.r_beta, grid.r_wall_beta or grid.z_beta)",
                                  max_width() / min_width()));
 }
 

@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/core.h>
+#include <limits>
 #include <numbers>
 
 #include "factories.hpp"
+#include "ngf/errors.hpp"
 #include "ngf/discretization/interpolation.hpp"
 #include "ngf/scenes/band_fit.hpp"
 
@@ -83,7 +85,11 @@ SceneGrid SplitBottom::discretize(const GridSize& g, Form form) const {
               rb > 0 ? rb : wb, geo.R_S, wb};
   s.y_axis = AxisSpec{0.0, geo.H, g.ny, zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
   const Axis ax(s.x_axis), ay(*s.y_axis);
-  const int nx = ax.n(), ny = ay.n(), n = nx * ny;
+  const int nx = ax.n(), ny = ay.n();
+  // the product in 64 bits: two unknowns per cell are indexed in int (config bounds the cells)
+  if (static_cast<long long>(nx) * ny > std::numeric_limits<int>::max() / 2)
+    throw InputError(fmt::format("grid.nr x grid.nz = {} x {}: too many cells to index", nx, ny));
+  const int n = nx * ny;
   s.P.resize(n);
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) s.P[i + nx * j] = c_.pressure.P_top + m.phi * m.drho * c_.G * (geo.H - ay.centres()[j]);
