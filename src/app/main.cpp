@@ -119,7 +119,8 @@ int cmd_run(const Options& o, Target& t) {
 
 void add_case_options(CLI::App* cmd, Options& o) {
   cmd->add_option("case", o.case_path, "case file (TOML)");
-  cmd->add_option("--set", o.sets, "override a case key: --set material.mu_s=0.2 (repeatable)")->take_all();
+  // one key=value per --set: a following argument is the case path, not another override
+  cmd->add_option("--set", o.sets, "override a case key: --set material.mu_s=0.2 (repeatable)")->allow_extra_args(false);
 }
 
 // Reports an error of a command, records it beside the results, and returns the exit code.
