@@ -3,8 +3,12 @@
 // its key, and the "auto" keys resolve at load and again after overrides.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
+#include <fmt/core.h>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -311,6 +315,52 @@ TEST(Config, EveryBadValueIsAnInputErrorNamingItsKey) {
       {{"series.key=pressure.P_top", "series.values=[1, -2]"}, {"series.values", "pressure.P_top = -2"}},
       {{"series.key=grid.n", "series.values=[10, 10.5]"}, {"series.values", "grid.n"}},
       {{"series.key=pressure.P_top", "series.values=[1, inf]"}, {"series.values", "inf"}},
+      // every key in every mode (steady is the default): nan is not a number, inf not finite
+      {{"solver.rtol=nan"}, {"solver.rtol = nan", "must be a number"}},
+      {{"solver.atol=inf"}, {"solver.atol = inf", "must be finite"}},
+      {{"solver.ss_tol=-1"}, {"solver.ss_tol", "-1"}},
+      {{"solver.max_steps=-5"}, {"solver.max_steps", "-5"}},
+      {{"solver.t_end=inf"}, {"solver.t_end = inf", "must be finite"}},
+      {{"solver.t_end=nan"}, {"solver.t_end = nan", "must be a number"}},
+      {{"material.d=inf"}, {"material.d = inf", "must be finite"}},
+      {{"grid.beta=inf"}, {"grid.beta = inf", "must be finite"}},
+      {{"check.perturbation=-inf"}, {"check.perturbation = -inf", "must be finite"}},
+      {{"solver.output_times=[0, inf]"}, {"solver.output_times[1] = inf", "finite"}},
+      {{"case.mode=transient", "solver.t_end=1e-300"}, {"solver.t_end", "1e-300", "1e-12 material.t0"}},
+      {{"material.t0=1e-70"}, {"solver.t_end", "auto: 1e4 material.t0", "1e-60"}},
+      // names, lengths and sizes that would only fail after the solve, or overflow
+      {{"case.name=" + std::string(240, 'a')}, {"case.name", "240 characters", "at most 200"}},
+      {{"output.dir=\"a\\u0001b\""}, {"output.dir", "control character"}},
+      {{"material.d=1"}, {"material.d = 1", "not smaller than the domain", "geometry.R_o - geometry.R_i"}},
+      {{S, "material.d=1"}, {"material.d = 1", "not smaller than the domain"}},
+      {{P, "geometry.L=0.001"}, {"material.d", "preset hydrogel", "geometry.L = 0.001"}},
+      {{P, "geometry.L=1e308"}, {"geometry.L", "1e+308", "at most"}},
+      {{"geometry.R_o=1e308"}, {"geometry.R_o", "at most"}},
+      {{C, "geometry.H=1e300"}, {"geometry.H", "at most"}},
+      {{S, "geometry.R_out=1e300"}, {"geometry.R_out", "at most"}},
+      {{S, "grid.nr=4294967300", "grid.nz=4611686014132420612"}, {"grid.nr = 4294967300", "out of range", "2147483647"}},
+      {{S, "grid.nr=100000", "grid.nz=100000"}, {"grid.nr x grid.nz", "10000000000", "limits.max_cells = 1000000"}},
+      {{"grid.n=2000000"}, {"grid.n", "limits.max_cells"}},
+      {{"limits.max_cells=2", "grid.n=3"}, {"limits.max_cells", "[3, 100000000]"}},
+      {{"limits.max_cells=1000000000"}, {"limits.max_cells", "32 bits"}},
+      {{"limits.max_outputs=1"}, {"limits.max_outputs"}},
+      {{"limits.max_output_mb=0"}, {"limits.max_output_mb"}},
+      {{"limits.max_output_mb=inf"}, {"limits.max_output_mb", "must be finite"}},
+      {{"limits.max_series=0"}, {"limits.max_series"}},
+      {{"solver.n_out=1000000000"}, {"solver.n_out", "limits.max_outputs = 10000"}},
+      {{"limits.max_outputs=3", "solver.n_out=2", "solver.output_times=[0, 1, 2, 3]"},
+       {"solver.output_times", "4 times", "limits.max_outputs"}},
+      {{"case.mode=transient", "limits.max_outputs=100000000", "solver.n_out=10000000", "grid.n=8"},
+       {"solver.n_out = 10000000", "8 cells", "limits.max_output_mb = 500", "output.snapshots = false"}},
+      {{"case.mode=transient", "solver.n_out=10000", "grid.n=10000"}, {"solver.n_out", "1601 MB", "limits.max_output_mb"}},
+      {{"series.key=pressure.P_top", "limits.max_series=2", "series.values=[1, 2, 3]"},
+       {"series.values", "3 members", "limits.max_series = 2"}},
+      {{"series.key=limits.max_cells", "series.values=[100]"}, {"series.key", "limits.*"}},
+      {{"series.key=pressure.P_top", "series.values=[1, 2]", "case.name=" + std::string(195, 'a')},
+       {"series.values", "the member pressure.P_top = 1", "case.name", "at most 200"}},
+      // overrides: one line each, bounded nesting
+      {{"grid.n=50\nsolver.rtol=nan"}, {"--set grid.n", "line break"}},
+      {{"output.probes=" + std::string(100000, '[')}, {"--set output.probes", "nested more than 64 levels"}},
   };
   for (const Bad& b : table) {
     std::string label;
@@ -331,6 +381,84 @@ TEST(Config, FileLevelErrors) {
   EXPECT_TRUE(contains(input_error([] { load_case_file("cases/no_such_case.toml"); }), "no_such_case.toml"));
   EXPECT_TRUE(contains(input_error([] { load_case_text("[case]\nscene = \"planar_shear\"\n[geometry]\nR_i = 0.02\n", "x"); }),
                        "geometry.R_i"));
+}
+
+// A case text whose output.probes nest `n` arrays; a dotted name of `n` parts.
+std::string nested_arrays(int n) {
+  return "[case]\nscene = \"annular\"\n[output]\nprobes = " + std::string(n, '[') + std::string(n, ']') + "\n";
+}
+std::string dotted(int n) {
+  std::string k = "a";
+  for (int i = 1; i < n; ++i) k += ".a";
+  return k;
+}
+
+TEST(Config, PathologicalTextIsRefusedBeforeParsing) {
+  // the parser would recurse once per level or part (and overflow its stack at 100 000)
+  EXPECT_TRUE(contains(input_error([] { load_case_text(nested_arrays(100000), "deep"); }),
+                       "case file deep: line 4: arrays or inline tables nested more than 64 levels deep"));
+  std::string inline_tables = "x = ";
+  for (int i = 0; i < 100000; ++i) inline_tables += "{a = ";
+  EXPECT_TRUE(contains(input_error([&] { load_case_text(inline_tables, "deep"); }), "nested more than 64"));
+  EXPECT_TRUE(contains(input_error([] { load_case_text("[case]\nscene = 'annular'\n[" + dotted(31000) + "]\n", "hdr"); }),
+                       "case file hdr: line 3: a key or table header of more than 64 dotted parts"));
+  EXPECT_TRUE(contains(input_error([] { load_case_text("[case]\n" + dotted(31000) + " = 1\n", "key"); }), "dotted parts"));
+  EXPECT_TRUE(contains(input_error([] { load_case_text("x = {" + dotted(31000) + " = 1}\n", "inl"); }), "dotted parts"));
+  EXPECT_TRUE(contains(input_error([] { load_case_text(std::string(2 << 20, '#'), "big"); }), "too large"));
+  // 64 levels reach the parser (and fail as a case, not as a shape)
+  const std::string at_limit = input_error([] { load_case_text(nested_arrays(64), "ok"); });
+  EXPECT_TRUE(contains(at_limit, "output.probes")) << at_limit;
+  // brackets, dots and quotes inside strings and comments are not structure
+  const std::string quoted = "[case]\nscene = \"annular\" # [[[[ " + dotted(100) + "\n[output]\ndir = \"" +
+                             std::string(100, '[') + dotted(100) + "\\\"{{\"\n[grid] # " + std::string(100, '{') +
+                             "\nn = 50\n[\"series\"]\n\"key\" = '''\nx.y.z\n[[['''\n";
+  const std::string msg = input_error([&] { load_case_text(quoted, "q"); });
+  EXPECT_TRUE(contains(msg, "series.key")) << "the scan passes it; the case then fails on the key's value: " << msg;
+  std::string many = "[case]\nscene = \"annular\"\n[series]\nkey = \"pressure.P_top\"\nvalues = [";
+  for (int i = 1; i <= 900; ++i) many += fmt::format("{}, ", i + 0.5);
+  many += "1000.5]\n";
+  EXPECT_EQ(load_case_text(many, "many").series.values.size(), 901u) << "the dots of numbers are not key parts";
+}
+
+TEST(Config, CaseFilesThatAreNotRegularFilesAreRefused) {
+  EXPECT_TRUE(contains(input_error([] { load_case_file("cases"); }), "case file 'cases' is not a regular file (a directory)"));
+  EXPECT_TRUE(contains(input_error([] { load_case_file("/dev/null"); }), "(a character device)"));
+  EXPECT_TRUE(contains(input_error([] { load_case_file("/proc/self/mem"); }), "cannot read case file '/proc/self/mem': "));
+  EXPECT_TRUE(contains(input_error([] { load_case_file("cases/no_such_case.toml"); }), "No such file or directory"));
+  const fs::path empty = fs::temp_directory_path() / ("ngf_test_config_empty_" + std::to_string(::getpid()) + ".toml");
+  std::ofstream(empty) << "\n  \n";
+  EXPECT_TRUE(contains(input_error([&] { load_case_file(empty.string()); }), "is empty"));
+  fs::remove(empty);
+}
+
+TEST(Config, SeriesMembersCostLinearTime) {
+  // 20 000 values: each member is the base without the value list (copies of it took 3.3 GB)
+  std::string values = "series.values=[";
+  for (int i = 1; i <= 20000; ++i) values += std::to_string(i) + (i < 20000 ? ", " : "]");
+  EXPECT_TRUE(contains(input_error([&] { builtin_case({"series.key=pressure.P_top", values}); }), "limits.max_series = 1000"));
+  const CaseConfig c = builtin_case({"series.key=pressure.P_top", values, "limits.max_series=20000", "grid.n=10"});
+  const std::vector<CaseConfig> m = series_members(c);
+  ASSERT_EQ(m.size(), 20000u);
+  EXPECT_EQ(m.back().pressure.P_top, 20000.0);
+  EXPECT_EQ(m.back().name, "default_annular_P_top20000");
+  EXPECT_FALSE(m.back().is_series());
+  EXPECT_TRUE(m.back().series.values.empty()) << "a member holds no value list";
+  EXPECT_EQ(series_members(builtin_case({"series.key=material.d", "series.values=[1e-05, 2e-3]"}))[0].name,
+            "default_annular_d1em05");
+}
+
+TEST(Config, LimitsRaisedOnPurpose) {
+  EXPECT_NO_THROW(builtin_case({"grid.n=1000000"}));
+  EXPECT_NO_THROW(builtin_case({"grid.n=2000000", "limits.max_cells=2000000"}));
+  EXPECT_NO_THROW(builtin_case({"case.scene=split_bottom", "grid.nr=2000", "grid.nz=1000", "limits.max_cells=2000000"}));
+  EXPECT_NO_THROW(builtin_case({"case.mode=transient", "solver.n_out=10000", "grid.n=10000", "output.snapshots=false"}));
+  EXPECT_NO_THROW(builtin_case({"case.mode=transient", "solver.n_out=10000", "grid.n=10000", "limits.max_output_mb=2000"}));
+  EXPECT_NO_THROW(builtin_case({"solver.n_out=10000", "grid.n=10000"})) << "a steady run keeps no time series";
+  EXPECT_NO_THROW(builtin_case({"solver.n_out=20000", "limits.max_outputs=20000"}));
+  EXPECT_NO_THROW(builtin_case({"case.name=" + std::string(200, 'a')}));
+  const std::string t = resolved_toml(builtin_case());
+  EXPECT_TRUE(contains(t, "\n[limits]\n")) << t;
+  EXPECT_TRUE(contains(t, "max_cells = 1000000  # default\n")) << t;
 }
 
 TEST(Config, GoodEdgeValuesLoad) {
@@ -416,7 +544,7 @@ TEST(Config, WithOverridesResolvesAutoKeysAgain) {
 
 TEST(Config, SchemaDocumentsEveryKey) {
   const auto& keys = case_keys();
-  ASSERT_EQ(keys.size(), 73u);  // the keys of the case files (output.fields is reserved)
+  ASSERT_EQ(keys.size(), 77u);  // the keys of the case files (output.fields is reserved)
   std::set<std::string> names;
   for (const KeyDoc& k : keys) {
     names.insert(k.key);

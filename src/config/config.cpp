@@ -5,14 +5,19 @@
 
 #include <toml++/toml.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fmt/core.h>
 #include <fmt/format.h>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "ngf/errors.hpp"
 #include "schema.hpp"
@@ -94,14 +99,132 @@ Value convert(const Entry& k, const toml::node& node) {
   throw bad();
 }
 
-// A case name becomes file and directory names.
+// A case name becomes file and directory names (with suffixes such as ".resolved.toml.partial",
+// and a series member's "_<key><value>"), so it is short and of portable characters.
 void check_name(const std::string& name) {
+  if (name.size() > max_name_length)
+    throw InputError(fmt::format("case.name = \"{}...\": {} characters; at most {} (it names the output files)",
+                                 name.substr(0, 40), name.size(), max_name_length));
   for (char c : name)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
       throw InputError(fmt::format("case.name = \"{}\": use letters, digits, '_', '-', '.' only", name));
   if (name.empty() || name.front() == '.')
     throw InputError(fmt::format("case.name = \"{}\": must not be empty or start with '.'", name));
 }
+
+// Text for a message: at most 60 characters of `s`.
+std::string shown(const std::string& s) { return s.size() <= 60 ? s : s.substr(0, 60) + "..."; }
+
+// The shape of a TOML text, bounded before the parser sees it: toml++ recurses once per level of
+// nested arrays and inline tables and once per part of a dotted key or table header, so 100 000
+// levels, or a header of 31 000 parts, overflow the stack. One pass over the text, skipping
+// strings and comments, finds the nesting depth and the parts of every key.
+class TomlShape {
+ public:
+  TomlShape(const std::string& text, const std::string& where) : t_(text), where_(where) {}
+
+  void check() {
+    std::vector<char> open;  // '[' array, '{' inline table
+    bool key = true, line_start = true;
+    int parts = 1;
+    while (i_ < t_.size()) {
+      const char c = t_[i_];
+      if (c == '"' || c == '\'') {
+        skip_string();
+        line_start = false;
+      } else if (c == '#') {
+        while (i_ < t_.size() && t_[i_] != '\n') ++i_;
+      } else if (c == '\n') {
+        ++line_;
+        ++i_;
+        if (open.empty()) key = line_start = true, parts = 1;
+      } else if (c == ' ' || c == '\t' || c == '\r') {
+        ++i_;
+      } else if (key && line_start && open.empty() && c == '[') {
+        header();
+        line_start = false;
+      } else if (key) {
+        line_start = false;
+        if (c == '.') count_part(parts);
+        if (c == '=') key = false;
+        if (c == '}' && !open.empty()) open.pop_back(), key = false;  // an empty inline table
+        ++i_;
+      } else {
+        value_char(c, open, key, parts);
+        ++i_;
+      }
+    }
+  }
+
+ private:
+  const std::string& t_;
+  const std::string& where_;
+  std::size_t i_ = 0;
+  int line_ = 1;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw InputError(fmt::format("{}: line {}: {}", where_, line_, what));
+  }
+  void count_part(int& parts) const {
+    if (++parts > max_key_parts)
+      fail(fmt::format("a key or table header of more than {} dotted parts (case keys have two)", max_key_parts));
+  }
+  bool at(const char* s) const { return t_.compare(i_, std::strlen(s), s) == 0; }
+
+  // One character of a value: brackets open and close, a comma in an inline table starts a key.
+  void value_char(char c, std::vector<char>& open, bool& key, int& parts) const {
+    if (c == '[' || c == '{') {
+      open.push_back(c);
+      if (open.size() > static_cast<std::size_t>(max_toml_nesting))
+        fail(fmt::format("arrays or inline tables nested more than {} levels deep", max_toml_nesting));
+      key = c == '{';
+      parts = 1;
+    } else if ((c == ']' || c == '}') && !open.empty()) {
+      open.pop_back();
+    } else if (c == ',' && !open.empty() && open.back() == '{') {
+      key = true;
+      parts = 1;
+    }
+  }
+
+  // [a.b] or [[a.b]]: the parts up to the closing bracket; the rest of the line is the caller's.
+  void header() {
+    int parts = 1;
+    for (++i_; i_ < t_.size() && t_[i_] != '\n' && t_[i_] != ']';) {
+      if (t_[i_] == '"' || t_[i_] == '\'') {
+        skip_string();
+        continue;
+      }
+      if (t_[i_] == '.') count_part(parts);
+      ++i_;
+    }
+  }
+
+  // A basic or literal string, one line or multi-line; ends after its closing quotes.
+  void skip_string() {
+    const char q = t_[i_];
+    const char* triple = q == '"' ? "\"\"\"" : "'''";
+    const bool multi = at(triple);
+    i_ += multi ? 3 : 1;
+    while (i_ < t_.size()) {
+      const char c = t_[i_];
+      if (c == '\n') {
+        if (!multi) return;  // unterminated: the parser says so
+        ++line_;
+      }
+      if (q == '"' && c == '\\' && i_ + 1 < t_.size()) {
+        if (t_[i_ + 1] == '\n') ++line_;
+        i_ += 2;
+        continue;
+      }
+      if (c == q && (!multi || at(triple))) {
+        i_ += multi ? 3 : 1;
+        return;
+      }
+      ++i_;
+    }
+  }
+};
 
 void add_from_table(const toml::table& tbl, Given& given) {
   for (auto&& [section_key, section] : tbl) {
@@ -114,7 +237,7 @@ void add_from_table(const toml::table& tbl, Given& given) {
                                            [&](const Entry& e) { return e.key.rfind(section_name + ".", 0) == 0; });
     if (!known_section)
       throw InputError(fmt::format("case file: unknown section [{}] (sections: case, material, gravity, geometry, "
-                                   "drive, pressure, fluidity, grid, initial, solver, output, check, series)",
+                                   "drive, pressure, fluidity, grid, initial, solver, output, check, series, limits)",
                                    section_name));
     for (auto&& [key, node] : *sec) {
       const std::string full = section_name + "." + std::string(key.str());
@@ -129,7 +252,7 @@ void add_from_table(const toml::table& tbl, Given& given) {
 std::pair<const Entry*, Value> parse_override(const std::string& kv) {
   const auto eq = kv.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw InputError(fmt::format("--set '{}': expected key=value, e.g. --set material.mu_s=0.2", kv));
+    throw InputError(fmt::format("--set '{}': expected key=value, e.g. --set material.mu_s=0.2", shown(kv)));
   std::string key = kv.substr(0, eq), val = kv.substr(eq + 1);
   auto trim = [](std::string& s) {
     s.erase(0, s.find_first_not_of(" \t"));
@@ -138,10 +261,16 @@ std::pair<const Entry*, Value> parse_override(const std::string& kv) {
   trim(key);
   trim(val);
   const Entry* k = config_detail::find_entry(key);
-  if (!k) throw InputError(fmt::format("--set: unknown key '{}'", key));
+  if (!k) throw InputError(fmt::format("--set: unknown key '{}'", shown(key)));
+  // one value on one line: what follows a line break would be parsed as more keys, and ignored
+  if (std::any_of(val.begin(), val.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 && ch != '\t'; }))
+    throw InputError(fmt::format("--set {}: the value contains a line break or another control character "
+                                 "(one key=value per --set, on one line)", key));
+  const std::string text = "v = " + val;
+  TomlShape(text, fmt::format("--set {}", key)).check();
   toml::table t;
   try {
-    t = toml::parse("v = " + val);
+    t = toml::parse(text);
   } catch (const toml::parse_error&) {
     t = toml::table{{"v", val}};
   }
@@ -157,8 +286,8 @@ void not_used(const Entry& k, SceneKind scene) {
 void assign(CaseConfig& c, const Entry& k, const Value& v) {
   try {
     k.bind.set(c, v);
-  } catch (const std::out_of_range&) {
-    throw InputError(fmt::format("{} = {}: out of range for an integer of this key", k.key, config_detail::format_value(v)));
+  } catch (const std::out_of_range& e) {
+    throw InputError(fmt::format("{} = {}: out of range ({})", k.key, config_detail::format_value(v), e.what()));
   }
   const auto* s = std::get_if<std::string>(&v);
   if (k.type == Type::number_or_auto && s && *s == "auto") c.auto_keys.insert(k.key);
@@ -230,9 +359,69 @@ Given given_of(const CaseConfig& c) {
   return g;
 }
 
+// What a file that is not a regular file is, for the message.
+std::string file_kind(mode_t m) {
+  if (S_ISDIR(m)) return "a directory";
+  if (S_ISFIFO(m)) return "a FIFO";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISBLK(m)) return "a block device";
+  if (S_ISSOCK(m)) return "a socket";
+  return "not a plain file";
+}
+
+[[noreturn]] void read_failed(const std::string& path, int err) {
+  throw InputError(fmt::format("cannot read case file '{}': {}", path, std::strerror(err)));
+}
+
+// The text of a case file: a regular file (a FIFO would block, a device never end) of at most
+// max_case_bytes, read with every failure reported with its cause. The path is checked before
+// it is opened (without blocking) and the open file again.
+std::string read_case_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) read_failed(path, errno);
+  const auto refuse_kind = [&](const struct stat& s) {
+    if (!S_ISREG(s.st_mode)) throw InputError(fmt::format("case file '{}' is not a regular file ({})", path, file_kind(s.st_mode)));
+    if (static_cast<std::size_t>(s.st_size) > max_case_bytes)
+      throw InputError(fmt::format("case file '{}' is too large ({} bytes; at most {})", path, s.st_size, max_case_bytes));
+  };
+  refuse_kind(st);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) read_failed(path, errno);
+  std::string text;
+  int err = ::fstat(fd, &st) != 0 ? errno : 0;
+  if (err == 0) {
+    try {
+      refuse_kind(st);
+    } catch (...) {
+      ::close(fd);
+      throw;
+    }
+  }
+  // files of /proc report size 0: read up to one byte past the bound, whatever the size says
+  char buf[65536];
+  while (err == 0 && text.size() <= max_case_bytes) {
+    const ssize_t k = ::read(fd, buf, sizeof buf);
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) err = errno;
+    if (k <= 0) break;
+    text.append(buf, static_cast<std::size_t>(k));
+  }
+  ::close(fd);
+  if (err != 0) read_failed(path, err);
+  if (text.size() > max_case_bytes)
+    throw InputError(fmt::format("case file '{}' is too large (more than {} bytes)", path, max_case_bytes));
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw InputError(fmt::format("case file '{}' is empty (a case needs at least [case] scene = ...)", path));
+  return text;
+}
+
 }  // namespace
 
 CaseConfig load_case_text(const std::string& text, const std::string& name, const std::vector<std::string>& overrides) {
+  if (text.size() > max_case_bytes)
+    throw InputError(fmt::format("case {}: too large ({} bytes; a case file has at most {} bytes)", name, text.size(),
+                                 max_case_bytes));
+  TomlShape(text, "case file " + name).check();
   toml::table tbl;
   try {
     tbl = toml::parse(text);
@@ -247,11 +436,7 @@ CaseConfig load_case_text(const std::string& text, const std::string& name, cons
 }
 
 CaseConfig load_case_file(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("cannot read case file '{}'", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_case_text(ss.str(), std::filesystem::path(path).stem().string(), overrides);
+  return load_case_text(read_case_file(path), std::filesystem::path(path).stem().string(), overrides);
 }
 
 CaseConfig builtin_case(const std::vector<std::string>& overrides) {
@@ -282,6 +467,44 @@ CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& o
   }
   finish(out);
   return out;
+}
+
+namespace {
+
+// A value as it appears in a member's name: "-" and "+" spelled m and p (1e-05 -> 1em05).
+std::string value_tag(const std::string& text) {
+  std::string s = text;
+  for (char& ch : s) {
+    if (ch == '-') ch = 'm';
+    if (ch == '+') ch = 'p';
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<CaseConfig> series_members(const CaseConfig& base) {
+  // the member's base: the case without its series, copied once (a member copies no value list)
+  CaseConfig plain = base;
+  plain.series = {};
+  plain.user_set.erase("series.key");
+  plain.user_set.erase("series.values");
+  const std::string& key = base.series.key;
+  const std::string short_key = key.substr(key.find('.') + 1);
+  std::unordered_set<std::string> seen;
+  std::vector<CaseConfig> members;
+  members.reserve(base.series.values.size());
+  for (double v : base.series.values) {
+    const std::string text = fmt::format("{}", v);
+    if (!seen.insert(text).second) throw InputError(fmt::format("series.values: {} appears twice (members must differ)", text));
+    const std::string name = fmt::format("{}_{}{}", base.name, short_key, value_tag(text));
+    try {
+      members.push_back(with_overrides(plain, {key + "=" + text, "case.name=\"" + name + "\""}));
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("series.values: the member {} = {}: {}", key, text, e.what()));
+    }
+  }
+  return members;
 }
 
 namespace {

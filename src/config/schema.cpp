@@ -88,7 +88,8 @@ Binding integer(F ref) {
             using T = std::remove_reference_t<decltype(ref(c))>;
             const long x = std::get<long>(v);
             if (x < std::numeric_limits<T>::min() || x > std::numeric_limits<T>::max())
-              throw std::out_of_range("integer out of range");
+              throw std::out_of_range(fmt::format("the key holds integers from {} to {}", std::numeric_limits<T>::min(),
+                                                  std::numeric_limits<T>::max()));
             ref(c) = static_cast<T>(x);
           },
           [ref](const CaseConfig& c) { return Value(static_cast<long>(ref(c))); }};
@@ -324,6 +325,17 @@ std::vector<Entry> make_schema() {
       {"series.values", Type::list, std::vector<double>{}, "",
        "values of series.key, one run each (in parallel on the available cores), in the key's unit", {}, {}, {},
        list(FIELD(series.values))},
+      {"limits.max_cells", Type::integer, 1000000L, "",
+       "largest grid a case may ask for: grid.n (1D) or grid.nr x grid.nz (split_bottom, about 5 kB of memory per cell); "
+       "raise it on purpose, up to 1e8", {}, {}, {}, integer(FIELD(limits.max_cells))},
+      {"limits.max_outputs", Type::integer, 10000L, "",
+       "largest number of output times of a transient (solver.n_out, the length of solver.output_times)", {}, {}, {},
+       integer(FIELD(limits.max_outputs))},
+      {"limits.max_output_mb", Type::number, 500.0, "MB",
+       "largest estimated time series of a transient, held in memory and written to the HDF5 file: output times x "
+       "(w and g per cell with output.snapshots, and the scalars) x 8 bytes", {}, {}, {}, number(FIELD(limits.max_output_mb))},
+      {"limits.max_series", Type::integer, 1000L, "", "largest number of members of a series (series.values)", {}, {}, {},
+       integer(FIELD(limits.max_series))},
   };
 }
 

@@ -44,6 +44,46 @@ void positive(const char* key, double v, const std::string& why) {
   require(std::isfinite(v) && v > 0.0, fmt::format("{} = {}: must be positive ({})", key, v, why));
 }
 
+// Lengths of a domain beyond this are no granular layer; near the largest double, cell centres
+// (the mean of two faces) overflow and the message would blame the pressure.
+constexpr double max_length = 1e6;
+
+void length(const char* key, double v) {
+  positive(key, v, "m");
+  require(v <= max_length, fmt::format("{} = {} m: at most {} m", key, v, max_length));
+}
+
+// Keys whose nan means "not set" (the drive value of the other drive kind); check_drive rules.
+bool nan_means_unset(const std::string& key) {
+  return key == "drive.wall_stress" || key == "drive.inner_torque" || key == "drive.wall_speed" ||
+         key == "drive.inner_speed";
+}
+
+// Every number the scene uses is a number and finite, whatever the key and the mode, before any
+// rule compares it: nan gets "must be a number", inf "must be finite".
+void check_numbers(const CaseConfig& c) {
+  for (const Entry& e : schema()) {
+    if (!applies(e, c.scene)) continue;
+    const Value v = e.bind.get(c);
+    if (const double* d = std::get_if<double>(&v)) {
+      if (std::isnan(*d) && nan_means_unset(e.key)) continue;
+      require(!std::isnan(*d), fmt::format("{} = nan: must be a number", e.key));
+      require(std::isfinite(*d), fmt::format("{} = {}: must be finite", e.key, *d));
+    } else if (const auto* l = std::get_if<std::vector<double>>(&v)) {
+      for (std::size_t k = 0; k < l->size(); ++k)
+        require(std::isfinite((*l)[k]), fmt::format("{}[{}] = {}: must be a finite number", e.key, k, (*l)[k]));
+    }
+  }
+}
+
+// The particle must be smaller than the domain: a continuum of grains needs d well below its size.
+void check_particle_fits(const CaseConfig& c, double extent, const std::string& extent_text) {
+  const double d = c.material.d;
+  require(d < extent, fmt::format("material.d = {} m{}: the particle is not smaller than the domain ({})", d,
+                                  c.auto_keys.count("material.d") ? " (preset " + c.material_preset + ")" : "",
+                                  extent_text));
+}
+
 void check_material(const CaseConfig& c) {
   const Material& m = c.material;
   positive("material.mu_s", m.mu_s, "the static yield stress ratio");
@@ -63,13 +103,17 @@ void check_material(const CaseConfig& c) {
 void check_geometry_1d(const CaseConfig& c) {
   const auto& g = c.geometry;
   if (c.scene == SceneKind::planar_shear) {
-    positive("geometry.L", g.L, "m");
+    length("geometry.L", g.L);
     require(std::isfinite(c.G) && c.G >= 0.0, fmt::format("gravity.G = {}: must be >= 0 (m/s^2)", c.G));
+    check_particle_fits(c, g.L, fmt::format("geometry.L = {} m", g.L));
   } else if (c.scene == SceneKind::annular) {
-    positive("geometry.R_i", g.R_i, "m");
-    require(std::isfinite(g.R_o) && g.R_o > g.R_i, fmt::format("geometry.R_o = {}: must exceed R_i = {} (m)", g.R_o, g.R_i));
+    length("geometry.R_i", g.R_i);
+    length("geometry.R_o", g.R_o);
+    require(g.R_o > g.R_i, fmt::format("geometry.R_o = {}: must exceed R_i = {} (m)", g.R_o, g.R_i));
+    check_particle_fits(c, g.R_o - g.R_i, fmt::format("the gap geometry.R_o - geometry.R_i = {} m", g.R_o - g.R_i));
   } else {  // chute
-    positive("geometry.H", g.H, "m");
+    length("geometry.H", g.H);
+    check_particle_fits(c, g.H, fmt::format("geometry.H = {} m", g.H));
     require(std::isfinite(g.theta_deg) && g.theta_deg > 0.0 && g.theta_deg < 90.0,
             fmt::format("geometry.theta_deg = {}: must lie in (0, 90)", g.theta_deg));
     require(std::isfinite(c.G) && c.G > 0.0, fmt::format("gravity.G = {}: a chute needs gravity > 0", c.G));
@@ -80,11 +124,14 @@ void check_geometry_1d(const CaseConfig& c) {
 
 void check_geometry_2d(const CaseConfig& c) {
   const auto& g = c.geometry;
-  positive("geometry.R_shaft", g.R_shaft, "m");
-  require(std::isfinite(g.R_S) && g.R_S > g.R_shaft,
-          fmt::format("geometry.R_S = {}: must exceed R_shaft = {} (m)", g.R_S, g.R_shaft));
-  require(std::isfinite(g.R_out) && g.R_out > g.R_S, fmt::format("geometry.R_out = {}: must exceed R_S = {} (m)", g.R_out, g.R_S));
-  positive("geometry.H", g.H, "m");
+  length("geometry.R_shaft", g.R_shaft);
+  length("geometry.R_S", g.R_S);
+  length("geometry.R_out", g.R_out);
+  require(g.R_S > g.R_shaft, fmt::format("geometry.R_S = {}: must exceed R_shaft = {} (m)", g.R_S, g.R_shaft));
+  require(g.R_out > g.R_S, fmt::format("geometry.R_out = {}: must exceed R_S = {} (m)", g.R_out, g.R_S));
+  length("geometry.H", g.H);
+  check_particle_fits(c, std::min(g.H, g.R_out - g.R_shaft),
+                      fmt::format("geometry.H = {} m, geometry.R_out - geometry.R_shaft = {} m", g.H, g.R_out - g.R_shaft));
   const double room = std::min(g.R_S - g.R_shaft, g.R_out - g.R_S);
   require(std::isfinite(g.split_width) && g.split_width >= 0.0 && g.split_width < room,
           fmt::format("geometry.split_width = {}{}: must lie in [0, distance from R_S to the nearest wall) = [0, {})",
@@ -156,7 +203,9 @@ void check_grid(const CaseConfig& c) {
   const auto& g = c.grid;
   if (!is_2d(c.scene)) {
     require(g.n >= 3, fmt::format("grid.n = {}: at least 3 cells are needed", g.n));
-    require(g.n <= 1000000, fmt::format("grid.n = {}: too many cells for a 1D scene (at most 1000000)", g.n));
+    require(g.n <= c.limits.max_cells,
+            fmt::format("grid.n = {}: more cells than limits.max_cells = {} (raise it on purpose for a larger grid)", g.n,
+                        c.limits.max_cells));
     require(g.beta >= 0.0 && g.beta <= 20.0, fmt::format("grid.beta = {}: must lie in [0, 20]", g.beta));
     const auto [lo, hi] = domain_1d(c);
     check_axis({lo, hi, g.n, g.cluster, g.beta},
@@ -165,9 +214,11 @@ void check_grid(const CaseConfig& c) {
   }
   require(g.nr >= 3 && g.nz >= 3,
           fmt::format("grid.nr = {}, grid.nz = {}: at least 3 cells per direction are needed", g.nr, g.nz));
-  // about 5 kB per cell at the factorisation (400 x 200 cells: 416 MB)
+  // about 5 kB per cell at the factorisation (400 x 200 cells: 416 MB); two ints multiply in 64 bits
   const long long cells = static_cast<long long>(g.nr) * g.nz;
-  require(cells <= 1000000, fmt::format("grid.nr x grid.nz = {}: at most 1 million cells (about 5 GB)", cells));
+  require(cells <= c.limits.max_cells,
+          fmt::format("grid.nr x grid.nz = {} x {} = {} cells: more than limits.max_cells = {} (about 5 kB of memory per "
+                      "cell; raise it on purpose for a larger grid)", g.nr, g.nz, cells, c.limits.max_cells));
   require(g.r_beta >= 0.0 && g.r_beta <= 20.0, fmt::format("grid.r_beta = {}: must lie in [0, 20]", g.r_beta));
   require(g.z_beta >= 0.0 && g.z_beta <= 20.0, fmt::format("grid.z_beta = {}: must lie in [0, 20]", g.z_beta));
   require(g.r_wall_beta >= 0.0 && g.r_wall_beta <= 10.0, fmt::format("grid.r_wall_beta = {}: must lie in [0, 10]", g.r_wall_beta));
@@ -180,6 +231,62 @@ void check_grid(const CaseConfig& c) {
              fmt::format("grid.nz = {}, grid.z_beta = {}", g.nz, g.z_beta));
 }
 
+// Below 1e-12 t0 nothing changes on the model's time scale, and near 1e-150 s IDA's step
+// arithmetic underflows (a stop time "behind" t = 0).
+void check_t_end(const CaseConfig& c) {
+  const double t_end = c.solver.t_end, t0 = c.material.t0;
+  const std::string what =
+      c.auto_keys.count("solver.t_end") ? fmt::format("solver.t_end = {} s (auto: 1e4 material.t0)", t_end)
+                                        : fmt::format("solver.t_end = {} s", t_end);
+  require(t_end > 0.0, fmt::format("{}: must be positive", what));
+  require(t_end >= 1e-12 * t0, fmt::format("{}: shorter than 1e-12 material.t0 = {} s, where nothing happens", what, 1e-12 * t0));
+  require(t_end >= 1e-60, fmt::format("{}: at least 1e-60 s (IDA's step arithmetic underflows below)", what));
+}
+
+// The output times of a transient and the time series kept of them (in memory, then in the HDF5
+// file): 8 bytes per value, w and g per cell with snapshots, a few scalars, per output time.
+void check_outputs(const CaseConfig& c) {
+  const auto& s = c.solver;
+  const auto& lim = c.limits;
+  require(s.n_out >= 2 && s.n_out <= lim.max_outputs,
+          fmt::format("solver.n_out = {}: must lie in [2, limits.max_outputs = {}] (raise the limit on purpose)", s.n_out,
+                      lim.max_outputs));
+  const bool listed = !s.output_times.empty();
+  require(static_cast<long>(s.output_times.size()) <= lim.max_outputs,
+          fmt::format("solver.output_times: {} times; at most limits.max_outputs = {}", s.output_times.size(), lim.max_outputs));
+  if (c.mode == Mode::steady) return;  // no time series
+  const double times = listed ? s.output_times.size() + 1.0 : s.n_out + 1.0;  // and t = 0 or the final state
+  const double cells = is_2d(c.scene) ? static_cast<double>(c.grid.nr) * c.grid.nz : c.grid.n;
+  const double per_time = (c.output.snapshots ? 2.0 * cells : 0.0) + 10.0;  // fields, scalars and the time
+  const double mb = times * per_time * 8.0 / 1e6;
+  require(mb <= lim.max_output_mb,
+          fmt::format("{} on {:.0f} cells: the time series would take about {:.0f} MB (memory and HDF5 file); at most "
+                      "limits.max_output_mb = {}: use fewer output times{}, or raise the limit on purpose",
+                      listed ? fmt::format("solver.output_times ({} times)", s.output_times.size())
+                             : fmt::format("solver.n_out = {}", s.n_out),
+                      cells, mb, lim.max_output_mb, c.output.snapshots ? ", output.snapshots = false" : ""));
+}
+
+// The bounds themselves: positive, and below what 32-bit cell indices and the sparse pattern allow.
+void check_limits(const CaseConfig& c) {
+  const auto& l = c.limits;
+  require(l.max_cells >= 3 && l.max_cells <= 100000000,
+          fmt::format("limits.max_cells = {}: must lie in [3, 100000000] (cells are indexed in 32 bits)", l.max_cells));
+  require(l.max_outputs >= 2 && l.max_outputs <= 1000000000,
+          fmt::format("limits.max_outputs = {}: must lie in [2, 1e9]", l.max_outputs));
+  require(l.max_output_mb > 0.0 && l.max_output_mb <= 1e7,
+          fmt::format("limits.max_output_mb = {}: must lie in (0, 1e7]", l.max_output_mb));
+  require(l.max_series >= 1 && l.max_series <= 10000000,
+          fmt::format("limits.max_series = {}: must lie in [1, 1e7]", l.max_series));
+}
+
+void check_output_dir(const CaseConfig& c) {
+  const std::string& d = c.output.dir;
+  require(d.size() <= 4096, fmt::format("output.dir: {} characters; at most 4096 (a path)", d.size()));
+  require(std::none_of(d.begin(), d.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; }),
+          "output.dir: contains a control character (a line break?)");
+}
+
 void check_solver(const CaseConfig& c) {
   const auto& s = c.solver;
   require(c.form != Form::reduced || c.mode == Mode::steady,
@@ -189,11 +296,10 @@ void check_solver(const CaseConfig& c) {
   require(s.max_iters >= 1 && s.max_iters <= 100000, fmt::format("solver.max_iters = {}: must lie in [1, 100000]", s.max_iters));
   require(s.arrest_ratio > 0.0 && s.arrest_ratio < 1.0, fmt::format("solver.arrest_ratio = {}: must lie in (0, 1)", s.arrest_ratio));
   require(s.rtol > 0.0 && s.rtol < 1.0, fmt::format("solver.rtol = {}: must lie in (0, 1)", s.rtol));
-  require(std::isfinite(s.atol) && s.atol > 0.0, fmt::format("solver.atol = {}: must be positive", s.atol));
-  require(std::isfinite(s.t_end) && s.t_end > 0.0, fmt::format("solver.t_end = {}: must be positive (s)", s.t_end));
+  require(s.atol > 0.0, fmt::format("solver.atol = {}: must be positive", s.atol));
+  check_t_end(c);
   require(s.max_steps >= 1, fmt::format("solver.max_steps = {}: must be at least 1", s.max_steps));
-  // n_out + 1 output times (and field snapshots) are kept in memory
-  require(s.n_out >= 2 && s.n_out <= 100000, fmt::format("solver.n_out = {}: must lie in [2, 100000]", s.n_out));
+  check_outputs(c);
   for (std::size_t k = 0; k < s.output_times.size(); ++k) {
     const double t = s.output_times[k];
     require(t >= 0.0 && t <= s.t_end && (k == 0 || t > s.output_times[k - 1]),
@@ -238,24 +344,18 @@ void check_series(const CaseConfig& c) {
   const std::string& key = c.series.key;
   const Entry* k = find_entry(key);
   require(k != nullptr, fmt::format("series.key = \"{}\": unknown key", key));
-  require(key.rfind("series.", 0) != 0 && key.rfind("case.", 0) != 0,
-          fmt::format("series.key = \"{}\": a series cannot sweep case.* or series.* keys", key));
+  require(key.rfind("series.", 0) != 0 && key.rfind("case.", 0) != 0 && key.rfind("limits.", 0) != 0,
+          fmt::format("series.key = \"{}\": a series cannot sweep case.*, series.* or limits.* keys", key));
   require(applies(*k, c.scene), fmt::format("series.key = \"{}\": the key is not used by scene '{}'", key, to_string(c.scene)));
   require(is_numeric(k->type), fmt::format("series.key = \"{}\": the key is not a number (series.values are numbers)", key));
   require(!c.series.values.empty(), "series.key is set but series.values is empty");
-  std::vector<std::string> seen;
-  for (double v : c.series.values) {
-    const std::string text = fmt::format("{}", v);
-    require(std::isfinite(v), fmt::format("series.values: {} is not a finite number", text));
-    require(std::find(seen.begin(), seen.end(), text) == seen.end(),
-            fmt::format("series.values: {} appears twice (members must differ)", text));
-    seen.push_back(text);
-    try {
-      (void)with_overrides(c, {key + "=" + text, "series.key=\"\""});
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("series.values: the member {} = {}: {}", key, text, e.what()));
-    }
-  }
+  const std::size_t n = c.series.values.size();
+  require(n <= static_cast<std::size_t>(c.limits.max_series),
+          fmt::format("series.values: {} members; at most limits.max_series = {} (raise it on purpose for a larger series)",
+                      n, c.limits.max_series));
+  for (double v : c.series.values)
+    require(std::isfinite(v), fmt::format("series.values: {} is not a finite number", v));
+  (void)series_members(c);  // each member validated as a case of its own
 }
 
 }  // namespace
@@ -291,6 +391,8 @@ void resolve_auto(CaseConfig& c) {
 }
 
 void validate(const CaseConfig& c) {
+  check_numbers(c);
+  check_limits(c);
   check_material(c);
   if (is_2d(c.scene)) check_geometry_2d(c);
   else check_geometry_1d(c);
@@ -305,6 +407,7 @@ void validate(const CaseConfig& c) {
     require(std::isfinite(*c.initial.g) && *c.initial.g > 0.0, fmt::format("initial.g = {}: must be positive (1/s)", *c.initial.g));
   check_solver(c);
   check_probes(c);
+  check_output_dir(c);
   check_check(c);
   check_series(c);
 }

@@ -34,7 +34,7 @@ std::string to_string(DriveKind);
 bool is_2d(SceneKind s);  // the split-bottom cell; every other scene is one column of cells
 
 struct CaseConfig {
-  std::string name;  // file and directory names: letters, digits, '_', '-', '.'
+  std::string name;  // file and directory names: letters, digits, '_', '-', '.' (at most max_name_length)
   SceneKind scene = SceneKind::annular;
   Mode mode = Mode::steady;
   Form form = Form::dynamic;
@@ -121,6 +121,14 @@ struct CaseConfig {
     std::vector<double> values;
   } series;
 
+  // What a case may ask for, checked at load before any work; raised on purpose by the case.
+  struct Limits {
+    long max_cells = 1000000;        // 1D grid.n, split_bottom grid.nr x grid.nz
+    long max_outputs = 10000;        // output times of a transient
+    double max_output_mb = 500.0;    // estimated time series of a transient (file and memory) (MB)
+    long max_series = 1000;          // members of a series
+  } limits;
+
   // Keys given in the file or by an override (the resolved case marks them "set").
   std::set<std::string> user_set;
   // Keys that were "auto" and have been resolved (the template keeps them "auto").
@@ -129,8 +137,18 @@ struct CaseConfig {
   bool is_series() const { return !series.key.empty(); }
 };
 
+// Bounds on what is read before any parsing: a case file (or text) of at most max_case_bytes,
+// arrays and inline tables nested at most max_toml_nesting deep, keys and table headers of at
+// most max_key_parts dotted parts (the TOML parser recurses on each), names of at most
+// max_name_length characters (they become file names, with suffixes, under a 255-byte limit).
+inline constexpr std::size_t max_case_bytes = 1 << 20;
+inline constexpr int max_toml_nesting = 64;
+inline constexpr int max_key_parts = 64;
+inline constexpr std::size_t max_name_length = 200;
+
 // Loads and validates a case file; `overrides` are "key=value" (value in TOML syntax, or a bare
-// word taken as a string). Throws InputError naming the key, the value and the fix.
+// word taken as a string; one line). The path must name a regular file (not a directory, FIFO
+// or device). Throws InputError naming the path or the key, the value and the fix.
 CaseConfig load_case_file(const std::string& path, const std::vector<std::string>& overrides = {});
 // The same from TOML text; `name` is the default case name (the file stem).
 CaseConfig load_case_text(const std::string& toml_text, const std::string& name,
@@ -139,8 +157,13 @@ CaseConfig load_case_text(const std::string& toml_text, const std::string& name,
 CaseConfig builtin_case(const std::vector<std::string>& overrides = {});
 
 // A copy with more overrides applied and everything validated again ("auto" keys resolved
-// again from the new values). How studies and series members derive their cases.
+// again from the new values). How studies derive their cases.
 CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& overrides);
+
+// The members of a series: `base` without its series, each with series.key set to one of the
+// values and named <base>_<key><value>, validated as cases of their own. O(N) in the number of
+// values (a member does not copy the value list). Throws InputError naming the member.
+std::vector<CaseConfig> series_members(const CaseConfig& base);
 
 // Values that only a scene can resolve (e.g. "initial.g" from its nominal fluidity), by key.
 using ResolvedValues = std::map<std::string, double>;
