@@ -1,6 +1,7 @@
 // Series runs (see include/ngf/studies/series.hpp).
 #include "ngf/studies/series.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -19,42 +20,26 @@ namespace ngf {
 namespace {
 
 struct Member {
-  std::optional<CaseConfig> c;  // none: the member's case is not valid (error says why)
+  CaseConfig c;
   std::string name, value_text;
   double value = 0.0;
   nlohmann::json summary;
   std::string error;
+  bool input_error = false;  // the member's run refused its input (not a solver failure)
 };
 
-std::string value_tag(double v) {
-  std::string s = fmt::format("{}", v);
-  for (char& ch : s) {
-    if (ch == '-') ch = 'm';
-    if (ch == '+') ch = 'p';
-  }
-  return s;
-}
-
-// The members: the base case with the key set, named after the value, without the series. Each
-// is validated as a case of its own; a value that is out of range for the key fails that member
-// only (like a member whose solve fails).
+// The members: the base case with the key set, named after the value, without the series
+// (config's series_members, which validated every one at load: a member that is not a valid case
+// is an input error of the series, before any member runs).
 std::vector<Member> make_members(const CaseConfig& base) {
-  const std::string& key = base.series.key;
-  const std::string short_key = key.substr(key.find('.') + 1);
-  std::vector<Member> members;
-  for (double v : base.series.values) {
-    Member m;
-    m.value = v;
-    m.value_text = fmt::format("{}", v);
-    m.name = fmt::format("{}_{}{}", base.name, short_key, value_tag(v));
-    for (const Member& o : members)
-      if (o.name == m.name) throw InputError(fmt::format("series.values: {} appears twice (members must differ)", m.value_text));
-    try {
-      m.c = with_overrides(base, {key + "=" + m.value_text, "case.name=\"" + m.name + "\"", "series.key=\"\""});
-    } catch (const InputError& e) {
-      m.error = e.what();
-    }
-    members.push_back(std::move(m));
+  std::vector<CaseConfig> cases = series_members(base);
+  std::vector<Member> members(cases.size());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    Member& m = members[k];
+    m.value = base.series.values[k];
+    m.value_text = fmt::format("{}", m.value);
+    m.name = cases[k].name;
+    m.c = std::move(cases[k]);
   }
   return members;
 }
@@ -74,11 +59,11 @@ void run_members(std::vector<Member>& members, const std::string& dir, int threa
       try {
         std::error_code ec;
         std::filesystem::remove(std::filesystem::path(mdir) / "error.json", ec);
-        if (!m.c) throw InputError(m.error);
-        m.summary = run_and_write(*m.c, mdir).summary;
+        m.summary = run_and_write(m.c, mdir).summary;
       } catch (const std::exception& e) {
         m.error = e.what();
-        record_run_failure(mdir, m.name, dynamic_cast<const InputError*>(&e) ? "input" : "solver", m.error);
+        m.input_error = dynamic_cast<const InputError*>(&e) != nullptr;
+        record_run_failure(mdir, m.name, m.input_error ? "input" : "solver", m.error);
       }
       std::lock_guard<std::mutex> lock(print);
       std::cout << fmt::format("  {:<40} {}\n", m.name,
@@ -153,10 +138,22 @@ int write_table(const std::vector<Member>& members, const CaseConfig& base, cons
 
 }  // namespace
 
+// A member whose run refused its input makes the series an input error (exit 2), after the
+// table of every member is written.
+void throw_input_errors(const std::vector<Member>& members, const CaseConfig& base) {
+  const auto first = std::find_if(members.begin(), members.end(), [](const Member& m) { return m.input_error; });
+  if (first == members.end()) return;
+  const auto n = std::count_if(members.begin(), members.end(), [](const Member& m) { return m.input_error; });
+  throw InputError(fmt::format("series '{}': {} member(s) with an input error, the first {} = {}: {}", base.name, n,
+                               base.series.key, first->value_text, first->error));
+}
+
 int run_series(const CaseConfig& base, const std::string& dir, int threads) {
   std::vector<Member> members = make_members(base);
   run_members(members, dir, threads);
-  return write_table(members, base, dir);
+  const int failed = write_table(members, base, dir);
+  throw_input_errors(members, base);
+  return failed;
 }
 
 }  // namespace ngf
