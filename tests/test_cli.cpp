@@ -17,6 +17,7 @@
 // Each test works in its own directory under the system temp directory; the directory is kept
 // when the test fails, so that the captured stdout/stderr and outputs can be inspected.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -293,6 +294,133 @@ TEST_F(Cli, MissingCaseFileAndBadCommandLineAreInputErrors) {
   const Result r3 = ngf({"run", "--no-such-option"});
   EXPECT_EQ(r3.code, 2) << context(r3);
   EXPECT_TRUE(fs::is_empty(work)) << listing(work);
+}
+
+// What is not a regular file is refused by kind before it is opened (a FIFO would block, a
+// device never end); a file that cannot be read says why; a huge file is refused by its size.
+TEST_F(Cli, CaseFilesOfEveryKindAreCheckedBeforeReading) {
+  const fs::path fifo = root / "cases" / "fifo.toml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const fs::path big = root / "cases" / "big.toml";
+  std::ofstream(big) << "[case]\nscene = \"annular\"\n" << std::string(2 << 20, '#') << "\n";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> table = {
+      {(root / "cases").string(), {"is not a regular file (a directory)"}},
+      {fifo.string(), {"is not a regular file (a FIFO)"}},
+      {"/dev/null", {"case file '/dev/null' is not a regular file (a character device)"}},
+      {"/proc/self/mem", {"cannot read case file '/proc/self/mem': Input/output error"}},
+      {big.string(), {"big.toml' is too large", "at most 1048576"}},
+  };
+  for (const auto& [path, words] : table) {
+    SCOPED_TRACE(path);
+    for (const std::string cmd : {"run", "describe", "check"}) {
+      const Result r = ngf({cmd, path, "--out", (root / "o").string()});
+      if (cmd == "describe") {  // describe takes no --out
+        EXPECT_EQ(r.code, 2) << context(r);
+        continue;
+      }
+      expect_input_error(r, words, root / "o");
+      EXPECT_FALSE(contains(r.err, "scene is required")) << context(r);
+    }
+  }
+}
+
+// 100 000 levels of arrays, a header and a dotted key of 31 000 parts: refused before the TOML
+// parser, whose recursion would overflow the stack (SIGSEGV).
+TEST_F(Cli, PathologicalNestingIsAnInputError) {
+  std::string parts = "a";
+  for (int i = 1; i < 31000; ++i) parts += ".a";
+  const std::vector<std::pair<std::string, std::string>> table = {
+      {"[case]\nscene = \"annular\"\n[output]\nprobes = " + std::string(100000, '[') + std::string(100000, ']') + "\n",
+       "nested more than 64 levels deep"},
+      {"[case]\nscene = \"annular\"\n[" + parts + "]\n", "more than 64 dotted parts"},
+      {"[case]\nscene = \"annular\"\n" + parts + " = 1\n", "more than 64 dotted parts"},
+  };
+  for (const auto& [text, words] : table) {
+    const fs::path c = write_case("deep", text);
+    for (const std::string cmd : {"run", "describe"}) {
+      const Result r = ngf({cmd, c.string()});
+      EXPECT_EQ(r.code, 2) << context(r);
+      EXPECT_TRUE(contains(r.err, "input error: case file deep: line ")) << context(r);
+      EXPECT_TRUE(contains(r.err, words)) << context(r);
+    }
+  }
+  const Result r = ngf({"describe", "--set", "output.probes=" + std::string(100000, '[')});
+  EXPECT_EQ(r.code, 2) << context(r);
+  EXPECT_TRUE(contains(r.err, "--set output.probes: line 1: arrays or inline tables nested more than 64")) << context(r);
+}
+
+// --set takes one key=value: the case path after it is the case, --set repeats, and a value
+// with a line break (whose second line would be parsed as another key, and ignored) is refused.
+TEST_F(Cli, SetBeforeTheCasePathAndOnOneLine) {
+  const fs::path c = write_case("order", annular_small);
+  const fs::path out = root / "out_order";
+  const Result r = ngf({"run", "--set", "grid.n=20", "--set", "material.mu_s=0.2", c.string(), "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << context(r);
+  const std::string resolved = read_text(out / "order.resolved.toml");
+  EXPECT_TRUE(contains(resolved, "\nn = 20  # set\n")) << resolved;
+  EXPECT_TRUE(contains(resolved, "\nmu_s = 0.2  # set\n")) << resolved;
+  const Result d = ngf({"describe", "--set", "grid.n=30", c.string()});
+  EXPECT_EQ(d.code, 0) << context(d);
+  EXPECT_TRUE(contains(d.out, "# grid: 30 cells")) << context(d);
+  const Result nl = ngf({"run", c.string(), "--set", "grid.n=20\nsolver.rtol=nan", "--out", (root / "out_nl").string()});
+  expect_input_error(nl, {"--set grid.n", "line break"}, root / "out_nl");
+}
+
+// Sizes a case may ask for are bounded at load, naming the key and the limit that raises them.
+TEST_F(Cli, OversizedRequestsAreInputErrors) {
+  const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> table = {
+      {{"case.scene=split_bottom", "grid.nr=4294967300", "grid.nz=4611686014132420612"}, {"grid.nr = 4294967300", "out of range"}},
+      {{"case.scene=split_bottom", "grid.nr=2000000", "grid.nz=2000000"}, {"grid.nr x grid.nz", "limits.max_cells"}},
+      {{"case.mode=transient", "solver.n_out=10000000", "grid.n=8"}, {"solver.n_out", "limits.max_outputs"}},
+      {{"case.mode=transient", "solver.n_out=100000", "limits.max_outputs=100000"}, {"solver.n_out", "MB", "limits.max_output_mb"}},
+      {{"case.name=" + std::string(240, 'n')}, {"case.name", "240 characters"}},
+      {{"solver.t_end=inf"}, {"solver.t_end = inf", "must be finite"}},
+      {{"solver.atol=inf"}, {"solver.atol = inf", "must be finite"}},
+      {{"case.mode=transient", "solver.t_end=1e-300"}, {"solver.t_end", "1e-12 material.t0"}},
+  };
+  for (const auto& [sets, words] : table) {
+    std::vector<std::string> args{"run", "--out", (root / "out_big").string()};
+    for (const auto& s : sets) args.insert(args.end(), {"--set", s});
+    SCOPED_TRACE(sets.front());
+    const Result r = ngf(args);
+    expect_input_error(r, words, root / "out_big");
+    EXPECT_FALSE(contains(r.err, "output_times")) << context(r);
+    EXPECT_FALSE(contains(r.err, "SUNDIALS")) << context(r);
+  }
+}
+
+// A series of 10 000 values is refused by default and, with the limit raised, costs O(N): the
+// members no longer copy the value list (which took 7.7 s and 881 MB).
+TEST_F(Cli, LargeSeriesIsBoundedAndLinear) {
+  std::string values;
+  for (int i = 1; i <= 10000; ++i) values += std::to_string(i) + (i < 10000 ? ", " : "");
+  const fs::path c = write_case("many", "[case]\nscene = \"annular\"\n[series]\nkey = \"pressure.P_top\"\nvalues = [" + values + "]\n");
+  const Result r = ngf({"describe", c.string()});
+  EXPECT_EQ(r.code, 2) << context(r);
+  EXPECT_TRUE(contains(r.err, "series.values: 10000 members; at most limits.max_series = 1000")) << context(r);
+  const Result ok = ngf({"describe", c.string(), "--set", "limits.max_series=10000", "--set", "grid.n=10"});
+  EXPECT_EQ(ok.code, 0) << context(ok);
+  EXPECT_TRUE(contains(ok.out, "# series over pressure.P_top: 10000 members")) << context(ok);
+}
+
+// A member with an input error is an input error of the series: exit 2 and a top-level error.json.
+TEST_F(Cli, SeriesMemberInputErrorIsASeriesInputError) {
+  const fs::path out = root / "out_members";
+  const Result r = run_case_text("members", annular_small + "[series]\nkey = \"pressure.P_top\"\nvalues = [1, -2]\n");
+  expect_input_error(r, {"series.values: the member pressure.P_top = -2"}, out);
+  ASSERT_TRUE(fs::is_regular_file(out / "error.json")) << listing(out) << context(r);
+  const nlohmann::json e = nlohmann::json::parse(read_text(out / "error.json"));
+  EXPECT_EQ(e.value("error", ""), "input") << e.dump(2);
+  EXPECT_FALSE(fs::exists(out / "members_P_top1")) << "no member ran; " << listing(out);
+}
+
+// describe stays cheap on the largest 1D grid allowed (it solves nothing): it returns.
+TEST_F(Cli, DescribeOnTheLargestGridReturns) {
+  for (const std::string scene : {"annular", "planar_shear"}) {
+    const Result r = ngf({"describe", "--set", "case.scene=" + scene, "--set", "grid.n=1000000"});
+    EXPECT_EQ(r.code, 0) << context(r);
+    EXPECT_TRUE(contains(r.out, "# grid: 1000000 cells")) << context(r);
+  }
 }
 
 // ---------------------------------------------------------------- solver errors
