@@ -194,7 +194,7 @@ double momentum_residual(const AntiPlaneModel& m, const std::vector<double>& y) 
   return r;
 }
 
-const Field& series(const RunResult& r, const std::string& name) {
+const ResultData::Field& series(const RunResult& r, const std::string& name) {
   for (const auto& f : r.data.series_scalars)
     if (f.name == name) return f;
   throw std::runtime_error("no series " + name);
@@ -218,7 +218,7 @@ TEST(Simulation, WrittenTransientStatesSatisfyMomentumBalance) {
       EXPECT_LT(momentum_residual(*rec->model, rec->states[k]), 1e-13) << "t = " << rec->times[k];
     EXPECT_LT(momentum_residual(sim.model(), r.y), 1e-13);
     if (std::string(scene) == "chute") {
-      const Field& ratio = series(r, "wall_stress_ratio");
+      const ResultData::Field& ratio = series(r, "wall_stress_ratio");
       for (std::size_t k = 0; k < ratio.values.size(); ++k)
         EXPECT_NEAR(ratio.values[k], ratio.values.back(), 1e-12 * ratio.values.back()) << "t = " << r.data.times[k];
     }
