@@ -189,13 +189,15 @@ def before_the_solve():
     long_name = ["--set", f'case.name="{"n" * 300}"']
     target = WORK / "long_name"
     rc, _, se = run(args + long_name, target)
-    if rc != 2 or "case.name" not in se or "too long" not in se:
+    # refused at load (at most 200 characters) or by the name check before the solve
+    too_long = ("too long" in se.lower() or "at most" in se)
+    if rc != 2 or "case.name" not in se or not too_long:
         fail(f"a 300-character case.name: exit {rc} (expected 2 before the solve), message: {se}")
     elif set(os.listdir(target)) != {"error.json"}:
         fail(f"a 300-character case.name leaves {os.listdir(target)}, expected the error record only")
     (WORK / "cwd").mkdir()
     rc, _, se = run(args + long_name, None, cwd=WORK / "cwd")
-    if rc != 2 or "too long" not in se.lower():
+    if rc != 2 or "case.name" not in se or not ("too long" in se.lower() or "at most" in se):
         fail(f"a 300-character case.name as the output directory: exit {rc} (expected 2), message: {se}")
     print("before the solve: an unwritable parent and an overlong case.name are refused (exit 2) with the path or key")
 

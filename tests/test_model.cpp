@@ -368,8 +368,14 @@ TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
     m1.residual_scales(sc1.data());
     m2.residual_scales(sc2.data());
     const Fields f1 = m1.fields(y1.data()), f2 = m2.fields(y2.data());
+    // boundary fluxes: in 1D they are carried by the momentum balance from the best-determined
+    // face, which equals the wall face's flux where the balance holds: compare at the state with
+    // the velocities of momentum balance
+    std::vector<double> y1m = y1;
+    m1.solve_momentum(y1m.data());
+    y2 = over_columns(m2, y1m);
     const auto b = m2.boundary_fluxes(y2.data());
-    const auto b1 = m1.boundary_fluxes(y1.data());
+    const auto b1 = m1.boundary_fluxes(y1m.data());
     ASSERT_EQ(b1.x_lo.size(), 1u);
     ASSERT_EQ(b1.x_hi.size(), 1u);
     EXPECT_TRUE(b1.y_lo.empty() && b1.y_hi.empty());
@@ -392,8 +398,8 @@ TEST(Reduces1D, UniformColumnsMatchTheOneDimensionalModel) {
       EXPECT_NEAR(b.x_lo[j], b1.x_lo[0] * dy, 1e-12 * std::abs(b1.x_lo[0] * dy));
       EXPECT_NEAR(b.x_hi[j], b1.x_hi[0] * dy, 1e-12 * std::abs(b1.x_hi[0] * dy));
       // the stress on a wall face does not depend on its extent
-      EXPECT_NEAR(m2.boundary_shear_stress(y2.data(), Boundary::x_lo, j), m1.boundary_shear_stress(y1.data(), Boundary::x_lo, 0),
-                  1e-12 * std::abs(m1.boundary_shear_stress(y1.data(), Boundary::x_lo, 0)));
+      EXPECT_NEAR(m2.boundary_shear_stress(y2.data(), Boundary::x_lo, j), m1.boundary_shear_stress(y1m.data(), Boundary::x_lo, 0),
+                  1e-12 * std::abs(m1.boundary_shear_stress(y1m.data(), Boundary::x_lo, 0)));
     }
     for (double phi : b.y_lo) EXPECT_EQ(phi, 0.0);
     for (double phi : b.y_hi) EXPECT_EQ(phi, 0.0);

@@ -269,8 +269,11 @@ void Simulation::solve_transient() {
   consistent(r.y.data());
   for (auto& o : observers_) o->end(r.t, yc.data(), r.yp.data());
   ida_stats_ = r.stats;
-  y_ = yc;
-  y_ida_ = yc;
+  // A state that the KINSOL polish takes over starts from IDA's own (its Newton iteration is
+  // what the polish continues); every other end state is the consistent one.
+  const bool polished = c_.mode == Mode::transient_to_steady && c_.solver.polish;
+  y_ = polished ? r.y : yc;
+  y_ida_ = r.y;
   t_final_ = r.t;
   finish_transient(r, arrest->fired(), detector->fired());
 }
