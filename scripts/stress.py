@@ -10,6 +10,36 @@ the same state (max g to 1e-6, probes w/w_wall to 1e-6 and ln g to 1e-5); a diff
 failure (a "converged" that is not the long-time limit).
 Part 2: case-file fuzzing (mutated shipped case files through `ngf describe` and `ngf run`):
 only exit 0 with a verified result or exit 2 with a message is acceptable.
+Part 3 (issue 10, --issue10 SECTIONS; all of them in the full suite, none in --smoke unless
+given): one section per defect class, beyond the cases the issue names:
+  grids      strongly stretched grids in every scene (grid.beta with cluster low/high/both at the
+             refusal limit found by bisection with `ngf describe`, and 0.9 of it; split_bottom
+             r_beta, z_beta, r_wall_beta at theirs): the direct steady solve and the
+             transient-to-steady route must both verify and agree to 1e-8 in every shared scalar
+             (wall stress ratio, wall shear stress, torque, flow rate, max g, band fit, probes:
+             w/w_wall relative to 1, g relative to max g);
+  txn        two concurrent runs into one directory (both exit 0, or one exit 2 saying "in use"),
+             kill -9 of a run over an earlier result: the directory holds one complete result
+             (summary.json, HDF5 and resolved case of the same run), and a rerun succeeds;
+  inputs     every numeric key of every scene at nan and inf, and every solver key also at -1,
+             in every mode (solver keys) or a rotating mode: exit 2 naming the key, "finite" for
+             inf; n_out = 1e9; case names (long, '/', '..'); case paths that are a directory, a
+             FIFO, /dev/null, /proc/self/mem, /dev/zero: exit 2 naming the path within 10 s;
+  onset      chutes at H/H_stop - 1 = 1e-5 ... 1e-2 (and -1e-3) for two materials and two
+             angles, stress/torque-driven planar, planar with gravity and annular at
+             mu_s (1 + delta), delta in -1e-2 ... 1e-2 and 0, steady and transient-to-steady:
+             exit 0 flowing and converged (or arrested, in a transient mode), or exit 3 saying
+             onset / no flowing state, never "stalled";
+  transient  chute and planar_shear_gravity transients (several starts, angles, grids, output
+             times): at every written time the written w must be the momentum solution for the
+             written g (recomputed here from the HDF5 snapshot with ngf's harmonic face averages;
+             h5py needed), to 1e-8 of max |w|, and the wall shear stress series its flux (the
+             recomputation is first checked on steady states); the chute's surface speed must
+             converge at second order (observed order in [1.8, 2.6] over n = 100 ... 800);
+  parse      31000-part dotted keys and headers, 100000-level nested arrays and inline tables,
+             grid.nr = 4294967300, nr x nz beyond int64, grid.n = 2^63 - 1, n_out = 1e9, a
+             series of 10000 values, describe at grid.n = 1e6, newlines in --set values,
+             `ngf run --set k=v CASE`: a clean exit (2 naming the key, or 0), no crash or hang.
 Any other exit (a crash, a timeout, exit 1, a sanitizer's exit 99 under
 scripts/test_sanitized.sh) fails, and so does a sanitizer report on stderr whatever the exit
 code; the failure listing shows that stderr (the sanitizer report in full).
@@ -18,10 +48,12 @@ Prints the counts (verified, refused with reason, solver errors with reason, fai
 verified steady states closest to their residual tolerance, the slowest runs and every failure
 with its command line; writes every run to OUT/stress.csv.
 
-Standard library only. Exit status 1 if any failure, else 0.
+Standard library only (the transient section of part 3 reads HDF5 with h5py when it is there).
+Exit status 1 if any failure, else 0.
 
     scripts/stress.py [--count 240] [--fuzz 60] [--seed 12345] [--ngf build/ngf]
-                      [--out /tmp/ngf-stress] [--timeout 60] [--smoke]
+                      [--out /tmp/ngf-stress] [--timeout 60] [--smoke] [--issue10 all|none|SECTIONS]
+                      [--jobs NPROC]
 """
 
 import argparse
@@ -33,6 +65,7 @@ import os
 import random
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -650,6 +683,631 @@ def fuzz(args, n, seed, rows, fails, stats):
                       flush=True)
 
 
+# ----------------------------------------------------------------------------- part 3: issue 10
+# One section per defect class of issue 10, each beyond the cases the issue names (other scenes,
+# keys, instants). Every point is a command (or a few) and the rule its outcome must meet; a point
+# that breaks its rule is a failure, printed with its command line like those of parts 1 and 2.
+SECTIONS = ("grids", "txn", "inputs", "onset", "transient", "parse")
+SOLVER_REAL = ("solver.rtol", "solver.atol", "solver.ftol", "solver.t_end", "solver.ss_tol", "solver.mu_eps",
+               "solver.arrest_ratio")
+SOLVER_INT = ("solver.max_iters", "solver.n_out", "solver.max_steps")
+INT_KEYS = ("grid.n", "grid.nr", "grid.nz") + SOLVER_INT
+NAN_MEANS_UNSET = ("drive.wall_stress", "drive.inner_torque")
+MODES = ("steady", "transient", "transient-to-steady")
+AGREE = 1e-8  # steady vs transient-to-steady scalars; written transient w vs momentum for the written g
+
+
+def run_full(cmd, timeout, cwd=None):
+    """(exit code or "timeout", stdout, stderr, seconds)."""
+    t = time.monotonic()
+    try:
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
+                           timeout=timeout, cwd=cwd)
+        rc, out, err = p.returncode, p.stdout, p.stderr
+    except subprocess.TimeoutExpired as e:
+        rc, out, err = "timeout", e.stdout or b"", e.stderr or b""
+    return rc, out.decode("utf-8", "replace"), err.decode("utf-8", "replace"), time.monotonic() - t
+
+
+def ngf_cmd(args, sub, case, sets, out=None):
+    """The command line of `ngf SUB CASE --set ... [--out OUT]` (case: a variant or a path)."""
+    path = os.path.join(CASES, SCENE_CASE[case]) if case in SCENE_CASE else case
+    cmd = [args.ngf, sub, path] + sum((["--set", s] for s in sets), [])
+    return cmd + (["--out", out] if out else [])
+
+
+def pmap(args, fn, items):
+    """fn over items on --jobs workers (ngf runs are independent processes), results in order."""
+    import concurrent.futures
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+        return list(ex.map(fn, items))
+
+
+def out_dir(args, section, pid):
+    d = os.path.join(args.out, "issue10", section, pid)
+    shutil.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    return d
+
+
+def basic_problems(rc, err, allowed, timeout):
+    """A crash, timeout, sanitizer report or an exit code outside `allowed`."""
+    probs = []
+    if rc == "timeout":
+        probs.append("timeout after %g s" % timeout)
+    elif rc < 0:
+        probs.append("killed by signal %d (crash)" % -rc)
+    elif rc not in allowed:
+        probs.append("exit %d (expected %s)" % (rc, " or ".join(str(a) for a in allowed)))
+    rep = sanitizer_report(err)
+    if rep:
+        s = [l for l in rep if l.startswith("SUMMARY:")]
+        probs.append("sanitizer: " + (s[0] if s else rep[0]).strip())
+    return probs
+
+
+def error_message(err, rc):
+    word = "input error:" if rc == 2 else "solver error:"
+    line = next((l for l in err.splitlines() if word in l), "")
+    return line.split(word, 1)[-1].strip() if line else ""
+
+
+class Part3:
+    """Rows and failures of part 3, and the count of points per section."""
+
+    def __init__(self, args, rows, fails, stats):
+        self.args, self.rows, self.fails, self.stats = args, rows, fails, stats
+        stats.setdefault("issue10", {})
+
+    def record(self, section, pid, cmd, probs, rc="", dt=0.0, err="", state="", note=""):
+        line = cmd if isinstance(cmd, str) else " ".join(shq(c) for c in cmd)
+        st = self.stats["issue10"].setdefault(section, {"points": 0, "failed": 0})
+        st["points"] += 1
+        if probs:
+            st["failed"] += 1
+            self.fails.append(("issue10 %s %s" % (section, pid), line, probs,
+                               sanitizer_report(err) or err.rstrip().splitlines()[-6:]))
+        first = err.strip().splitlines()[0] if err.strip() else ""
+        self.rows.append({"part": "issue10-" + section, "id": pid, "case": "", "overrides": note,
+                          "exit": rc, "state": state, "time_s": "%.3f" % dt, "stderr_first_line": first,
+                          "ok": not probs, "problems": "; ".join(probs), "command": line,
+                          "residual_over_tolerance": ""})
+        if self.args.verbose:
+            print("issue10 %-9s %-28s rc=%s %s" % (section, pid, rc, "FAIL " + "; ".join(probs) if probs else ""),
+                  flush=True)
+
+    def run(self, section, pid, case, sets, sub="run", timeout=None):
+        """One ngf run into its own directory: dict with rc, err, out, dt, dir, cmd, summary."""
+        d = out_dir(self.args, section, pid)
+        cmd = ngf_cmd(self.args, sub, case, sets, d if sub != "describe" else None)
+        rc, out, err, dt = run_full(cmd, timeout or self.args.timeout)
+        s = None
+        if rc == 0 and sub == "run" and os.path.isfile(os.path.join(d, "summary.json")):
+            with open(os.path.join(d, "summary.json")) as f:
+                s = json.loads(f.read(), parse_constant=float)
+        return {"rc": rc, "out": out, "err": err, "dt": dt, "dir": d, "cmd": cmd, "summary": s}
+
+
+# --- class 1: strongly stretched grids, steady vs transient-to-steady to 1e-8 in every scalar
+def refusal_limit(args, case, sets, key, hi):
+    """The largest value of `key` in [0, hi] that `ngf describe` accepts (bisection to hi/2^14)."""
+    def ok(v):
+        rc = run_full(ngf_cmd(args, "describe", case, sets + ["%s=%.9g" % (key, v)]), args.timeout)[0]
+        return rc == 0
+    if ok(hi):
+        return hi
+    lo = 0.0
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return float("%.5g" % lo) if ok(float("%.5g" % lo)) else lo
+
+
+PAIR_SCALARS = ("wall_stress_ratio", "wall_shear_stress_Pa", "torque_per_height_N", "flow_rate_m2_per_s",
+                "max_g_per_s", "torque_drive_Nm", "torque_still_Nm")
+
+
+def scalar_differences(a, b):
+    """[(name, a, b, relative difference)] of the result scalars two summaries share. Probes: w/w_wall
+    relative to 1, g relative to the max g, mu relative to itself; the rest relative to itself."""
+    out = []
+
+    def rel(x, y, scale=None):
+        s = scale if scale is not None else max(abs(x), abs(y))
+        return abs(x - y) / s if s > 0 else 0.0
+    for k in PAIR_SCALARS:
+        if isinstance(a.get(k), (int, float)) and isinstance(b.get(k), (int, float)):
+            out.append((k, a[k], b[k], rel(a[k], b[k])))
+    for k in ("R_c_m", "delta_m"):
+        x, y = (a.get("band_fit") or {}).get(k), (b.get("band_fit") or {}).get(k)
+        if isinstance(x, float) and isinstance(y, float):
+            out.append(("band_fit." + k, x, y, rel(x, y)))
+    gmax = max(a.get("max_g_per_s") or 0.0, b.get("max_g_per_s") or 0.0)
+    for j, (pa, pb) in enumerate(zip(a.get("probes", []), b.get("probes", []))):
+        for k, scale in (("w_norm", 1.0), ("g_per_s", gmax or None), ("mu", None)):
+            if isinstance(pa.get(k), (int, float)) and isinstance(pb.get(k), (int, float)):
+                out.append(("probes[%d].%s" % (j, k), pa[k], pb[k], rel(pa[k], pb[k], scale)))
+    return out
+
+
+def pair_point(p3, section, pid, case, sets):
+    """The direct steady solve and the transient-to-steady route on one grid: both verified steady,
+    every shared scalar within AGREE."""
+    a = p3.run(section, pid + "_steady", case, sets + ["case.mode=\"steady\""])
+    b = p3.run(section, pid + "_t2s", case, sets + ["case.mode=\"transient-to-steady\"", "output.snapshots=false"])
+    probs = []
+    for tag, r, mode in (("steady", a, "steady"), ("transient-to-steady", b, "transient-to-steady")):
+        probs += ["%s: %s" % (tag, p) for p in basic_problems(r["rc"], r["err"], (0,), p3.args.timeout)]
+        if r["rc"] == 0:
+            vp, s = verify_success(r["dir"], mode)
+            probs += ["%s: %s" % (tag, p) for p in vp]
+            if s and s.get("state") != "steady":
+                probs.append("%s: state %r on an accepted grid" % (tag, s.get("state")))
+        elif r["rc"] in (2, 3):
+            probs.append("%s: %s" % (tag, error_message(r["err"], r["rc"])[:160]))
+    worst = ""
+    if a["summary"] and b["summary"] and not probs:
+        diffs = scalar_differences(a["summary"], b["summary"])
+        bad = [d for d in diffs if not d[3] <= AGREE]
+        if not diffs:
+            probs.append("no shared scalars to compare")
+        for name, x, y, r in bad[:4]:
+            probs.append("%s: steady %.12g vs transient-to-steady %.12g (relative %.2g > %g)" % (name, x, y, r, AGREE))
+        worst = "max rel diff %.2g" % max(d[3] for d in diffs) if diffs else ""
+    p3.record(section, pid, " ".join(shq(c) for c in a["cmd"]) + "   vs case.mode=transient-to-steady", probs,
+              "%s/%s" % (a["rc"], b["rc"]), a["dt"] + b["dt"], a["err"] + b["err"], note=" ".join(sets) + " " + worst)
+
+
+def section_grids(p3):
+    args = p3.args
+    points = []
+    clusters = ("low",) if args.smoke else ("low", "high", "both")
+    variants = ("annular", "chute") if args.smoke else ("planar_shear", "planar_shear_gravity", "annular", "chute")
+    for variant in variants:
+        for cl in clusters:
+            base = ["grid.n=%d" % (60 if args.smoke else 100), "grid.cluster=\"%s\"" % cl]
+            lim = refusal_limit(args, variant, base, "grid.beta", 20.0)
+            for f in ((1.0,) if args.smoke else (1.0, 0.9)):
+                points.append(("%s_%s_beta%.4g" % (variant, cl, lim * f), variant, base + ["grid.beta=%.5g" % (lim * f)]))
+    if not args.smoke:
+        base2 = ["grid.nr=40", "grid.nz=20", "grid.r_beta=0", "grid.z_beta=0", "grid.r_wall_beta=0"]
+        for key, hi in (("grid.r_beta", 20.0), ("grid.z_beta", 20.0), ("grid.r_wall_beta", 10.0)):
+            sets = [s for s in base2 if not s.startswith(key + "=")]
+            lim = refusal_limit(args, "split_bottom", sets, key, hi)
+            points.append(("split_bottom_%s%.4g" % (key[5:], lim), "split_bottom", sets + ["%s=%.5g" % (key, lim)]))
+        points.append(("split_bottom_all", "split_bottom", ["grid.nr=40", "grid.nz=20", "grid.r_beta=8", "grid.z_beta=6",
+                                                            "grid.r_wall_beta=4"]))
+    pmap(args, lambda p: pair_point(p3, "grids", p[0], p[1], p[2]), points)
+
+
+# --- class 2: outputs as a transaction (a few points; the dedicated test is elsewhere)
+TXN_SETS = ["case.mode=\"transient\"", "grid.n=1500", "solver.n_out=400"]
+
+
+def result_set(d, name):
+    """What a directory holds: 'none', or the inner speed of a complete, consistent result, or a
+    description of a mixed/partial one."""
+    files = {f: os.path.isfile(os.path.join(d, f)) for f in ("summary.json", name + ".h5", name + ".resolved.toml")}
+    if not any(files.values()):
+        return "none", []
+    if not all(files.values()):
+        return "partial", ["partial result: %s" % ", ".join("%s %s" % (f, "present" if v else "missing")
+                                                            for f, v in sorted(files.items()))]
+    speeds = {}
+    try:
+        with open(os.path.join(d, "summary.json")) as f:
+            speeds["summary.json"] = json.load(f).get("w_wall")
+    except Exception as e:  # noqa: BLE001
+        return "broken", ["summary.json unreadable: %s" % e]
+    m = re.search(r"(?m)^inner_speed = ([^\s#]+)", open(os.path.join(d, name + ".resolved.toml")).read())
+    speeds["resolved.toml"] = float(m.group(1)) if m else None
+    try:
+        import h5py
+        with h5py.File(os.path.join(d, name + ".h5"), "r") as h:
+            speeds["h5"] = float(h.attrs["w_wall"])
+    except ImportError:
+        pass
+    except Exception as e:  # noqa: BLE001
+        return "broken", ["%s.h5 unreadable: %s" % (name, e)]
+    vals = set(speeds.values())
+    if len(vals) != 1:
+        return "mixed", ["mixed result: inner speed %s" % ", ".join("%s %s" % kv for kv in sorted(speeds.items()))]
+    return "%g" % vals.pop(), []
+
+
+def wait_for(p, timeout):
+    """(exit code or "timeout", stderr) of a started process (killed at the timeout)."""
+    try:
+        _, err = p.communicate(timeout=timeout)
+        return p.returncode, err.decode("utf-8", "replace")
+    except subprocess.TimeoutExpired:
+        p.kill()
+        _, err = p.communicate()
+        return "timeout", err.decode("utf-8", "replace")
+
+
+def section_txn(p3):
+    args = p3.args
+    pairs = 1 if args.smoke else 3
+    for k in range(pairs):  # two runs into one directory at once
+        d = out_dir(args, "txn", "concurrent%d" % k)
+        cmds = [ngf_cmd(args, "run", "annular", TXN_SETS + ["drive.inner_speed=%g" % s], d) for s in (0.01, 0.02)]
+        procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for c in cmds]
+        t = time.monotonic()
+        res = [wait_for(p, args.timeout) for p in procs]
+        probs = []
+        for (rc, err) in res:
+            probs += basic_problems(rc, err, (0, 2), args.timeout)
+            if rc == 2 and "in use" not in err:
+                probs.append("exit 2 without an 'in use' message: %s" % error_message(err, 2)[:120])
+        state, more = result_set(d, "annular")
+        probs += more
+        if state == "none":
+            probs.append("no result left by two concurrent runs")
+        p3.record("txn", "concurrent%d" % k, " & ".join(" ".join(shq(c) for c in cm) for cm in cmds), probs,
+                  "/".join(str(r[0]) for r in res), time.monotonic() - t, res[0][1] + res[1][1], state)
+    delays = (0.3,) if args.smoke else (0.05, 0.3, 0.8)
+    for delay in delays:  # kill -9 of a run over an earlier complete result
+        pid = "kill%.2f" % delay
+        d = out_dir(args, "txn", pid)
+        first = ngf_cmd(args, "run", "annular", TXN_SETS + ["drive.inner_speed=0.01"], d)
+        rc0, _, err0, _ = run_full(first, args.timeout)
+        probs = basic_problems(rc0, err0, (0,), args.timeout)
+        second = ngf_cmd(args, "run", "annular", TXN_SETS + ["drive.inner_speed=0.02"], d)
+        p = subprocess.Popen(second, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        state, more = result_set(d, "annular")
+        probs += more
+        if state == "none":
+            probs.append("the earlier complete result is gone after kill -9 of a second run")
+        rc2, _, err2, _ = run_full(ngf_cmd(args, "run", "annular", TXN_SETS + ["drive.inner_speed=0.03"], d),
+                                   args.timeout)  # the directory is usable again
+        probs += ["rerun after the kill: %s" % q for q in basic_problems(rc2, err2, (0,), args.timeout)]
+        if rc2 == 0:
+            st2, more2 = result_set(d, "annular")
+            probs += ["rerun after the kill: %s" % q for q in more2]
+            if st2 != "0.03":
+                probs.append("rerun after the kill left the result of inner speed %s, not 0.03" % st2)
+        p3.record("txn", pid, " ".join(shq(c) for c in second) + "  (SIGKILL after %g s)" % delay, probs,
+                  "-9", delay, err0 + err2, state)
+
+
+# --- class 3: every value checked in every mode; names and case files that are not regular
+def numeric_keys(args, case):
+    """The numeric keys of a scene: those whose resolved value (`ngf describe`) is a number, with
+    whether the key is an integer: [(key, is_integer)]."""
+    return [(k, k in INT_KEYS) for k in describe_values(args, case, []) if not k.startswith("series.")]
+
+
+def input_point(p3, pid, case, sets, key, expect_finite):
+    r = p3.run("inputs", pid, case, sets)
+    probs = basic_problems(r["rc"], r["err"], (2,), p3.args.timeout)
+    msg = error_message(r["err"], 2) if r["rc"] == 2 else ""
+    if r["rc"] == 2 and key not in msg:
+        probs.append("the message does not name %s: %s" % (key, msg[:160]))
+    if r["rc"] == 2 and expect_finite and "finite" not in msg:
+        probs.append("inf: the message does not say 'must be finite': %s" % msg[:160])
+    if r["rc"] == 2:
+        probs += [p for p in verify_failure(r["dir"], 2, r["err"])[0]]
+    p3.record("inputs", pid, r["cmd"], probs, r["rc"], r["dt"], r["err"], note=" ".join(sets))
+
+
+def section_inputs(p3):
+    args = p3.args
+    pts = []
+    variants = ("annular",) if args.smoke else ("planar_shear", "planar_shear_gravity", "annular", "chute", "split_bottom")
+    for vi, variant in enumerate(variants):
+        small = ["grid.nr=20", "grid.nz=10"] if variant == "split_bottom" else ["grid.n=20"]
+        for ki, (key, is_int) in enumerate(numeric_keys(args, variant)):
+            solver = key.startswith("solver.")
+            if args.smoke and key not in ("solver.rtol", "solver.ftol", "solver.t_end", "solver.mu_eps"):
+                continue
+            values = ["nan", "inf", "-1"] if solver else (["inf"] if key in NAN_MEANS_UNSET else ["nan", "inf"])
+            modes = MODES if solver else (MODES[(vi + ki) % 3],)
+            for val in values:
+                for mode in modes:
+                    if args.smoke and (key, val) not in (("solver.rtol", "inf"), ("solver.ftol", "nan"),
+                                                         ("solver.t_end", "-1"), ("solver.mu_eps", "inf")):
+                        continue
+                    sets = [s for s in small if not s.startswith(key + "=")] + ["case.mode=\"%s\"" % mode,
+                                                                                 "%s=%s" % (key, val)]
+                    pts.append(("%s_%s_%s_%s" % (variant, key, val, mode), variant, sets, key,
+                                val == "inf" and not is_int))
+    pts.append(("annular_n_out_1e9", "annular", ["solver.n_out=1e9"], "solver.n_out", False))
+    pts.append(("annular_n_out_int", "annular", ["solver.n_out=1000000000", "case.mode=\"transient\""], "solver.n_out",
+                False))
+    pmap(args, lambda p: input_point(p3, *p), pts)
+    names = [("name_300", "x" * 300, 2), ("name_100000", "y" * 100000, 2), ("name_slash", "a/b", 2),
+             ("name_dotdot", "..", 2), ("name_100", "z" * 100, 0)]
+    for pid, name, want in (names[:2] if args.smoke else names):
+        r = p3.run("inputs", pid, "annular", ["case.name=\"%s\"" % name, "grid.n=20"])
+        probs = basic_problems(r["rc"], r["err"], (want,), args.timeout)
+        if want == 2 and r["rc"] == 2 and "case.name" not in error_message(r["err"], 2):
+            probs.append("the message does not name case.name: %s" % error_message(r["err"], 2)[:160])
+        if want == 0 and r["rc"] == 0:
+            probs += verify_success(r["dir"])[0]
+        p3.record("inputs", pid, "ngf run cases/annular.toml --set case.name=<%d chars>" % len(name), probs,
+                  r["rc"], r["dt"], r["err"])
+    specials = ["dir", "fifo", "/dev/null", "/proc/self/mem", "/dev/zero"]
+    for sp in (specials[:2] if args.smoke else specials):
+        d = out_dir(args, "inputs", "file_" + sp.strip("/").replace("/", "_"))
+        path = sp
+        if sp == "dir":
+            path = os.path.join(d, "case.toml")
+            os.makedirs(path)
+        elif sp == "fifo":
+            path = os.path.join(d, "case.toml")
+            os.mkfifo(path)
+        for sub in ("describe", "run"):
+            cmd = [args.ngf, sub, path] + (["--out", os.path.join(d, "out")] if sub == "run" else [])
+            rc, _, err, dt = run_full(cmd, 10.0)
+            probs = basic_problems(rc, err, (2,), 10.0)
+            if rc == 2 and path not in error_message(err, 2):
+                probs.append("the message does not name the case path: %s" % error_message(err, 2)[:160])
+            p3.record("inputs", "file_%s_%s" % (sp, sub), cmd, probs, rc, dt, err)
+
+
+# --- class 4: near the onset of flow
+def describe_values(args, case, sets):
+    """{section.key: float} of the resolved case that `ngf describe` prints."""
+    rc, out, err, _ = run_full(ngf_cmd(args, "describe", case, sets), args.timeout)
+    vals, section = {}, ""
+    for line in out.splitlines():
+        m = re.match(r"^\[(\w+)\]", line)
+        if m:
+            section = m.group(1)
+            continue
+        m = re.match(r"^(\w+) = ([^\s#]+)", line)
+        if m and section:
+            try:
+                vals["%s.%s" % (section, m.group(1))] = float(m.group(2))
+            except ValueError:
+                pass
+    return vals
+
+
+ONSET_WORDS = ("onset", "no flowing")
+
+
+def onset_point(p3, pid, case, sets, mode):
+    """Exit 0 flowing and converged, or arrested in a transient mode (the summary says there is no
+    flowing state: below the arrest level near onset), or exit 3 whose message says onset / no
+    flowing state, and never 'stalled'."""
+    r = p3.run("onset", pid, case, sets + ["case.mode=\"%s\"" % mode])
+    probs = basic_problems(r["rc"], r["err"], (0, 3), p3.args.timeout)
+    state = ""
+    if r["rc"] == 0:
+        vp, s = verify_success(r["dir"], mode)
+        probs += vp
+        state = (s or {}).get("state", "")
+        ok = state == "steady" and s.get("flowing") is True and s.get("converged") is True
+        if not ok and not (mode != "steady" and state == "arrested"):
+            probs.append("exit 0 with state %r, flowing %r, converged %r" % (state, (s or {}).get("flowing"),
+                                                                             (s or {}).get("converged")))
+    elif r["rc"] == 3:
+        low = r["err"].lower()
+        if not any(w in low for w in ONSET_WORDS):
+            probs.append("exit 3 whose message does not say onset / no flowing state: %s"
+                         % error_message(r["err"], 3)[:200])
+        if "stalled" in low:
+            probs.append("exit 3 says 'stalled' near onset: %s" % error_message(r["err"], 3)[:200])
+        probs += verify_failure(r["dir"], 3, r["err"])[0]
+    p3.record("onset", pid, r["cmd"], probs, r["rc"], r["dt"], r["err"], state, " ".join(sets))
+
+
+def section_onset(p3):
+    args = p3.args
+    pts = []
+    chutes = [("hydrogel", 15.0)] if args.smoke else [("hydrogel", 15.0), ("hydrogel", 25.0), ("glass_beads", 25.0),
+                                                       ("glass_beads", 30.0)]
+    epss = (1e-3,) if args.smoke else (1e-5, 1e-4, 1e-3, 1e-2, -1e-3)
+    modes = ("steady",) if args.smoke else ("steady", "transient-to-steady")
+    for preset, theta in chutes:
+        base = ["material.preset=\"%s\"" % preset, "geometry.theta_deg=%g" % theta, "grid.n=100"]
+        v = describe_values(args, "chute", base)
+        hstop = 0.5 * math.pi * v["material.A"] * v["material.d"] / math.sqrt(
+            math.tan(math.radians(theta)) - v["material.mu_s"])
+        for eps in epss:
+            for mode in modes:
+                pts.append(("chute_%s_%g_%+g_%s" % (preset, theta, eps, mode), "chute",
+                            base + ["geometry.H=%.17g" % (hstop * (1 + eps))], mode))
+    deltas = (1e-3, 0.0) if args.smoke else (-1e-2, -1e-6, 0.0, 1e-6, 1e-4, 1e-2)
+    for variant in (("planar_shear", "annular") if args.smoke else ("planar_shear", "planar_shear_gravity", "annular")):
+        v = describe_values(args, variant, ["grid.n=100"])
+        mu_s, P = v["material.mu_s"], v["pressure.P_top"]
+        for dlt in deltas:
+            if variant == "annular":
+                R = v["geometry.R_i"]
+                drive = ["drive.kind=\"torque\"", "drive.inner_speed=nan",
+                         "drive.inner_torque=%.17g" % (mu_s * (1 + dlt) * P * 2 * math.pi * R * R)]
+            else:
+                drive = ["drive.kind=\"stress\"", "drive.wall_speed=nan", "drive.wall_stress=%.17g" % (mu_s * (1 + dlt) * P)]
+            for mode in modes:
+                pts.append(("%s_stress_%+g_%s" % (variant, dlt, mode), variant, ["grid.n=100"] + drive, mode))
+    pmap(args, lambda p: onset_point(p3, *p), pts)
+
+
+# --- class 5: written transient states consistent; the chute's surface velocity at second order
+def transient_point(p3, pid, case, sets):
+    """A transient whose written snapshots must each be consistent (momentum_check)."""
+    r = p3.run("transient", pid, case, sets + ["case.mode=\"transient\""])
+    probs = basic_problems(r["rc"], r["err"], (0,), p3.args.timeout)
+    worst = 0.0
+    if r["rc"] == 0:
+        probs += verify_success(r["dir"], "transient")[0]
+        name = (r["summary"] or {}).get("case", CASE_NAME.get(case, case))
+        try:
+            bad, worst = momentum_check(os.path.join(r["dir"], name + ".h5"))
+            probs += bad
+        except Exception as e:  # noqa: BLE001
+            probs.append("cannot check the HDF5 file: %s" % e)
+    p3.record("transient", pid, r["cmd"], probs, r["rc"], r["dt"], r["err"],
+              note=" ".join(sets) + " max deviation %.2g" % worst)
+
+
+def consistent_w(g, P, faces, centres, w_lo, w_hi, body):
+    """w solving ngf's discrete planar momentum balance for the fluidity g (harmonic face averages
+    of P/g; a still or moving wall at the low end; at the high end a wall at w_hi or, body given,
+    a free surface), and the shear stress through the low wall. Resistance of a half cell d g/P."""
+    n = len(centres)
+    r_lo = [(centres[i] - faces[i]) * g[i] / P[i] for i in range(n)]
+    r_hi = [(faces[i + 1] - centres[i]) * g[i] / P[i] for i in range(n)]
+    if body is not None:  # free surface: the flux through face k carries the weight above it
+        flux = [body * (faces[-1] - faces[k]) for k in range(n + 1)]
+    else:  # two walls: one uniform flux from the speed difference over the total resistance
+        flux = [(w_hi - w_lo) / (sum(r_lo) + sum(r_hi))] * (n + 1)
+    w, prev = [], w_lo
+    for i in range(n):  # from the face below centre i (flux[i]) across the half cells between
+        prev = prev + flux[i] * (r_lo[i] + (r_hi[i - 1] if i > 0 else 0.0))
+        w.append(prev)
+    return w, flux[0]
+
+
+def momentum_check(path, final=False):
+    """Problems of the written snapshots (w against the momentum solution for the written g, and the
+    written wall shear stress against that solution's), and the largest relative deviation.
+    final: the final fields instead (a check of this recomputation on a steady state)."""
+    import h5py
+    probs, worst = [], 0.0
+    with h5py.File(path, "r") as h:
+        faces, centres, P = h["grid/faces"][()], h["grid/centres"][()], h["fields/P"][()]
+        text = h["case"].asstr()[()]
+        if final:
+            times, W, G = [float("nan")], [h["fields/w"][()]], [h["fields/g"][()]]
+            tau_series = [json.load(open(os.path.join(os.path.dirname(path), "summary.json")))["wall_shear_stress_Pa"]]
+        else:
+            times, W, G = h["series/time"][()], h["series/w"][()], h["series/g"][()]
+            tau_series = h["series/wall_shear_stress"][()]
+    import tomllib
+    c = tomllib.loads(text)
+    body, w_hi = None, None
+    if c["case"]["scene"] == "chute":
+        m = c["material"]
+        body = m["phi"] * m["drho"] * c["gravity"]["G"] * math.sin(math.radians(c["geometry"]["theta_deg"]))
+    else:
+        w_hi = c["drive"]["wall_speed"]
+    for k, t in enumerate(times):
+        w, tau = consistent_w(list(G[k]), list(P), faces, centres, 0.0, w_hi, body)
+        scale = max(abs(x) for x in w) or 1.0
+        dev = max(abs(a - b) for a, b in zip(w, W[k])) / scale
+        dtau = abs(abs(tau_series[k]) - abs(tau)) / max(abs(tau), 1e-300)
+        worst = max(worst, dev, dtau)
+        if (dev > AGREE or dtau > AGREE) and len(probs) < 3:
+            probs.append("t = %.4g s: written w is %.2g (relative to max |w|) from the momentum solution for the "
+                         "written g; wall shear stress %.9g vs %.9g Pa (relative %.2g)"
+                         % (t, dev, tau_series[k], tau, dtau))
+    return probs, worst
+
+
+def section_transient(p3):
+    args = p3.args
+    try:
+        import h5py  # noqa: F401 (Debian's python3-h5py, which scripts/setup.sh installs)
+    except ImportError:
+        p3.stats["notes"].append("issue10 transient: skipped, no h5py for /usr/bin/python3 (scripts/setup.sh installs it)")
+        return
+    times = "[0.0001, 0.001, 0.005, 0.018, 0.05, 0.2, 1, 5, 20, 100]"
+    pts = [("chute_start_up", "chute", ["grid.n=100", "solver.output_times=%s" % times]),
+           ("planar_gravity_start_up", "planar_shear_gravity", ["grid.n=100", "solver.output_times=%s" % times])]
+    if not args.smoke:
+        pts += [("chute_theta20_t0_0.1", "chute", ["grid.n=80", "geometry.theta_deg=20", "material.t0=0.1"]),
+                ("chute_estimate_start", "chute", ["grid.n=80", "initial.kind=\"estimate\"", "solver.n_out=60"]),
+                ("planar_gravity_fast_wall", "planar_shear_gravity", ["grid.n=80", "drive.wall_speed=0.05",
+                                                                      "grid.cluster=\"high\"", "grid.beta=3"]),
+                ("planar_gravity_uniform_start", "planar_shear_gravity", ["grid.n=80", "initial.kind=\"uniform\"",
+                                                                          "initial.g=1e-8"])]
+    # the recomputation itself, on steady states (KINSOL: momentum solved to the residual tolerance)
+    for case in ("chute", "planar_shear_gravity"):
+        r = p3.run("transient", "checker_on_steady_" + case, case, ["grid.n=100", "case.mode=\"steady\""])
+        probs = basic_problems(r["rc"], r["err"], (0,), args.timeout)
+        worst = 0.0
+        if r["rc"] == 0:
+            bad, worst = momentum_check(os.path.join(r["dir"], CASE_NAME[case] + ".h5"), final=True)
+            probs += ["the checker itself: " + b for b in bad]
+        p3.record("transient", "checker_on_steady_" + case, r["cmd"], probs, r["rc"], r["dt"], r["err"],
+                  note="max deviation %.2g" % worst)
+    pmap(args, lambda p: transient_point(p3, *p), pts)
+    levels = (100, 200, 400) if args.smoke else (100, 200, 400, 800)
+    ws = []
+    for n in levels:
+        r = p3.run("transient", "chute_surface_n%d" % n, "chute", ["grid.n=%d" % n])
+        ws.append((r["summary"] or {}).get("w_wall"))
+    if all(isinstance(w, float) for w in ws):
+        orders = [math.log2(abs(ws[k] - ws[k + 1]) / abs(ws[k + 1] - ws[k + 2])) if ws[k + 1] != ws[k + 2] else 99
+                  for k in range(len(ws) - 2)]
+        probs = ["observed order %.3g of the chute's surface speed between n = %d and %d (second order expected)"
+                 % (p, levels[k], levels[k + 2]) for k, p in enumerate(orders) if not 1.8 <= p <= 2.6]
+    else:
+        probs = ["a steady chute run failed: surface speeds %s" % ws]
+    p3.record("transient", "chute_surface_order", "ngf run cases/chute.toml --set grid.n=%s" % "|".join(map(str, levels)),
+              probs, note="surface speeds %s" % ws)
+
+
+# --- class 6: the parser and the sizes (what the fuzzer found), each a clean input error
+def section_parse(p3):
+    args = p3.args
+    d = out_dir(args, "parse", "files")
+    base = open(os.path.join(CASES, "annular.toml")).read()
+    texts = [("dotted_key_31000", base + "\n[case]\n" + ".".join(["k"] * 31000) + " = 1\n"),
+             ("header_31000", base + "\n[" + ".".join(["h"] * 31000) + "]\n"),
+             ("nested_arrays_100000", base.replace("probes = []", "probes = " + "[" * 100000 + "]" * 100000)),
+             ("inline_tables_100000", base.replace("probes = []", "probes = " + "{a=" * 100000 + "1" + "}" * 100000))]
+    pts = []
+    for pid, text in (texts[:2] if args.smoke else texts):
+        path = os.path.join(d, pid + ".toml")
+        with open(path, "w") as f:
+            f.write(text)
+        pts.append((pid, path, [], "describe", (2,), None))
+    pts += [("grid_nr_4294967300", "split_bottom", ["grid.nr=4294967300"], "describe", (2,), "grid.nr"),
+            ("grid_nr_nz_overflow", "split_bottom", ["grid.nr=3037000500", "grid.nz=3037000500"], "describe", (2,),
+             "grid.n"),
+            ("grid_n_int64_max", "annular", ["grid.n=9223372036854775807"], "describe", (2,), "grid.n"),
+            ("n_out_1e9_run", "annular", ["solver.n_out=1000000000", "case.mode=\"transient\""], "run", (2,),
+             "solver.n_out"),
+            ("series_10000", "annular", ["series.key=\"drive.inner_speed\"", "series.values=[%s]"
+                                         % ", ".join("%.6g" % (0.01 * (1 + 1e-4 * j)) for j in range(10000))],
+             "describe", (0, 2), None),
+            ("describe_n_1e6", "annular", ["grid.n=1000000"], "describe", (0,), None),
+            ("set_newline_name", "annular", ["case.name=\"a\nb\""], "run", (2,), "case.name"),
+            ("set_newline_table", "annular", ["grid.n=40\n[bogus]\nx = 1"], "run", (2,), "--set")]
+    if args.smoke:
+        pts = [p for p in pts if p[0] in ("dotted_key_31000", "header_31000", "grid_nr_4294967300", "set_newline_name")]
+
+    def one(p):
+        pid, case, sets, sub, allowed, word = p
+        r = p3.run("parse", pid, case, sets, sub=sub, timeout=max(args.timeout, 30.0))
+        probs = basic_problems(r["rc"], r["err"], allowed, max(args.timeout, 30.0))
+        msg = error_message(r["err"], 2) if r["rc"] == 2 else ""
+        if r["rc"] == 2 and not msg:
+            probs.append("exit 2 without a message")
+        if word and r["rc"] == 2 and word not in msg:
+            probs.append("the message does not name %s: %s" % (word, msg[:160]))
+        p3.record("parse", pid, r["cmd"] if len(" ".join(r["cmd"])) < 400 else pid, probs, r["rc"], r["dt"], r["err"])
+    pmap(args, one, pts)
+    # `ngf run --set k=v CASE`: the case path after the --set list
+    dd = out_dir(args, "parse", "set_first")
+    cmd = [args.ngf, "run", "--set", "grid.n=40", os.path.join(CASES, "annular.toml"), "--out", dd]
+    rc, _, err, dt = run_full(cmd, args.timeout)
+    probs = basic_problems(rc, err, (0, 2), args.timeout)
+    if rc == 0 and not os.path.isfile(os.path.join(dd, "annular.h5")):
+        probs.append("exit 0 but not the case given: %s" % ", ".join(sorted(os.listdir(dd))))
+    if rc == 2 and not error_message(err, 2):
+        probs.append("exit 2 without a message")
+    p3.record("parse", "set_before_case", cmd, probs, rc, dt, err)
+
+
+def part3(args, rows, fails, stats):
+    p3 = Part3(args, rows, fails, stats)
+    fns = {"grids": section_grids, "txn": section_txn, "inputs": section_inputs, "onset": section_onset,
+           "transient": section_transient, "parse": section_parse}
+    for name in args.issue10:
+        t = time.monotonic()
+        fns[name](p3)
+        p3.stats["issue10"].setdefault(name, {"points": 0, "failed": 0})["time"] = time.monotonic() - t
+
+
 # ----------------------------------------------------------------------------- main
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -663,8 +1321,17 @@ def main():
     ap.add_argument("--xcheck-every", type=int, default=None,
                     help="cross-check every k-th verified 1D steady solve against IDA's long-time limit "
                          "(default 3; smoke 1; 0: none)")
+    ap.add_argument("--issue10", default=None,
+                    help="part 3 sections, comma-separated from %s, or all / none (default: all; --smoke: none)"
+                         % ",".join(SECTIONS))
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs in part 3")
     ap.add_argument("-v", "--verbose", action="store_true")
     args = ap.parse_args()
+    sel = args.issue10 if args.issue10 is not None else ("none" if args.smoke else "all")
+    args.issue10 = list(SECTIONS) if sel == "all" else [] if sel == "none" else [x.strip() for x in sel.split(",")]
+    unknown = [x for x in args.issue10 if x not in SECTIONS]
+    if unknown:
+        ap.error("--issue10: unknown section(s) %s (sections: %s)" % (", ".join(unknown), ", ".join(SECTIONS)))
     if args.count is None:
         args.count = 25 if args.smoke else 240
     if args.fuzz is None:
@@ -683,6 +1350,7 @@ def main():
     runs = gen_runs(args.count, args.seed, args.smoke)
     stress_runs(args, runs, rows, fails, stats)
     fuzz(args, args.fuzz, args.seed, rows, fails, stats)
+    part3(args, rows, fails, stats)
     wall = time.monotonic() - t0
 
     csvp = os.path.join(args.out, "stress.csv")
@@ -716,6 +1384,8 @@ def main():
     for r in sorted(rows, key=lambda r: -float(r["time_s"]))[:10]:
         print("    %7.2f s  exit %-7s %-9s %s %s %s" % (float(r["time_s"]), r["exit"], r["state"],
                                                    r["part"], r["id"], r["overrides"][:150]))
+    for name, st in stats.get("issue10", {}).items():
+        print("  issue 10 %-10s %4d points, %4d failed (%.1f s)" % (name, st["points"], st["failed"], st.get("time", 0)))
     for n in stats["notes"]:
         print("  note (not a failure): " + n)
     print("  failures                       %d" % len(fails))
