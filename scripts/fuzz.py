@@ -60,7 +60,9 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = os.path.join(REPO, "cases")
 
 SANITIZER_MARKERS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:")
-NULL_OK = ("band_fit", "dome")  # JSON null is a value only under these summary entries
+# JSON null is a value only in these entries (a band fit that failed, a dome that reaches the top;
+# series.json flattens them into its member rows)
+NULL_OK = ("band_fit", "dome", "/A0", "/R_c_m", "/delta_m", "/fit_rms")
 EXITS = {"run": (0, 2, 3), "describe": (0, 2), "check": (0, 1, 2, 3)}
 COMMAND_WEIGHTS = {"run": 62, "describe": 28, "check": 10}  # a check costs ten runs
 
@@ -98,7 +100,7 @@ SET_INJECTIONS = [
     "case.name=\"a\nb\"", "case.name=a\nb", "grid.n=40\ngrid.n=50", "grid.n=40\n[bogus]\nx=1",
     "solver.rtol=1e-6\n", "solver.rtol=\n1e-6", "output.dir=\"/tmp\"\ncase.name=\"x\"", "material.mu_s=0.2 # note",
     "material.mu_s=0.2=3", "=1", "grid.n", "grid.n=", " grid.n = 40 ", "grid..n=4", ".grid.n=4", "grid.n.x=4",
-    "GRID.N=40", "grid.n=4O", "material.mu_s=[0.1", "case.mode=steady\u0000transient", "solver.n_out=1e9",
+    "GRID.N=40", "grid.n=4O", "material.mu_s=[0.1", "case.mode=\"steady\\u0000transient\"", "solver.n_out=1e9",
     "output.probes=[" + ",".join(["0.01"] * 10000) + "]", "series.values=[" + "[" * 5000 + "]" * 5000 + "]",
     "case.name=" + "n" * 100000, "material.mu_s=\"\\u0000\"", "solver.t_end=1e309", "grid.nr=4294967300",
 ]
@@ -348,7 +350,8 @@ def m_long_list(rng, m):
         vals = [base * (1.0 + 1e-9 * j) for j in range(n)] if what == "series" else [base] * n
         text = set_line(text, "series.key", toml_str(key))
         text = set_line(text, "series.values", "[%s]" % ", ".join(repr(float(v)) for v in vals))
-        # members are not run: describe and the series check at load see the whole list
+        if what == "series":  # a valid series of n members: only describe is bounded in time
+            m.command = "describe"
         m.desc.append("series over %s with %d values%s" % (key, n, " (all equal)" if what == "series_dup" else ""))
     elif what == "probes":
         text = set_line(text, "output.probes", "[%s]" % ", ".join(["0.5"] * n))
@@ -540,8 +543,11 @@ def command_line(args, m, path, out):
 
 def execute(cmd, cwd, env, timeout, mem_mb, sanitized):
     t0 = time.monotonic()
-    p = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        p = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, start_new_session=True)
+    except OSError as e:  # e.g. an argument beyond the kernel's limit: ngf never ran
+        return "not_started", "", "fuzz: could not start ngf: %s" % e, 0.0
     if not sanitized:  # ASan reserves terabytes of address space: it gets its own limits (make_env)
         try:  # set right after the start (preexec_fn is unsafe with the worker threads)
             lim = mem_mb * 1024 * 1024
@@ -602,6 +608,8 @@ def result_files(out):
 
 def judge(m, rc, stdout, stderr, out, cwd, timeout):
     """[(kind, detail)] of the findings of one run (empty: fine)."""
+    if rc == "not_started":
+        return []
     f = []
     rep = next((l for l in stderr.splitlines() if any(s in l for s in SANITIZER_MARKERS)), None)
     if rep or rc == 99:
@@ -649,7 +657,7 @@ def run_one(args, env, m, i):
     path = prepare(m, work)
     out, cwd = os.path.join(work, "out"), os.path.join(work, "cwd")
     os.makedirs(cwd)
-    cmd = command_line(args, m, path, out)
+    cmd = [c.replace("\0", "") for c in command_line(args, m, path, out)]  # no NUL in an argument
     timeout = args.describe_timeout if m.command == "describe" else args.timeout
     rc, stdout, stderr, dt = execute(cmd, cwd, env, timeout, args.mem_mb, args.sanitized)
     found = judge(m, rc, stdout, stderr, out, cwd, timeout)
