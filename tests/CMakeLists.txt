@@ -43,3 +43,12 @@ add_test(NAME stress_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/
 set_tests_properties(stress_smoke PROPERTIES LABELS stress TIMEOUT 300)
 add_test(NAME bench_wp_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_wp_smoke.py $<TARGET_FILE:ngf> ${CMAKE_BINARY_DIR}/wp_smoke)
 set_tests_properties(bench_wp_smoke PROPERTIES LABELS bench TIMEOUT 300)
+add_test(NAME fuzz_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/fuzz.py --runs 150 --seed 1 --ngf $<TARGET_FILE:ngf> --out ${CMAKE_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_smoke PROPERTIES LABELS stress TIMEOUT 300)
+# The smoke set of the issue-10 stress points (scripts/stress.py part 3) fails until the fixes of
+# issue 10 are merged: -DNGF_ISSUE10_STRESS=ON runs it (its default turns ON with that merge).
+option(NGF_ISSUE10_STRESS "run the smoke set of the issue-10 stress points (scripts/stress.py part 3)" OFF)
+if(NGF_ISSUE10_STRESS)
+  add_test(NAME stress_issue10_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/stress.py --smoke --count 0 --fuzz 0 --issue10 all --ngf $<TARGET_FILE:ngf> --out ${CMAKE_BINARY_DIR}/stress_issue10)
+  set_tests_properties(stress_issue10_smoke PROPERTIES LABELS stress TIMEOUT 300)
+endif()
