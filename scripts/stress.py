@@ -1147,20 +1147,41 @@ def transient_point(p3, pid, case, sets):
               note=" ".join(sets) + " max deviation %.2g" % worst)
 
 
-def consistent_w(g, P, faces, centres, w_lo, w_hi, body):
-    """w solving ngf's discrete planar momentum balance for the fluidity g (harmonic face averages
-    of P/g; a still or moving wall at the low end; at the high end a wall at w_hi or, body given,
-    a free surface), and the shear stress through the low wall. Resistance of a half cell d g/P."""
+def face_pressures(P, faces, centres):
+    """P at every face as ngf's model takes it: linear between the centres of interior faces,
+    extrapolated linearly from the two cells next to a wall, never below half the wall cell's P."""
     n = len(centres)
-    r_lo = [(centres[i] - faces[i]) * g[i] / P[i] for i in range(n)]
-    r_hi = [(faces[i + 1] - centres[i]) * g[i] / P[i] for i in range(n)]
+    Pf = [0.0] * (n + 1)
+    for k in range(1, n):
+        a = (faces[k] - centres[k - 1]) / (centres[k] - centres[k - 1])
+        Pf[k] = P[k - 1] + a * (P[k] - P[k - 1])
+    if n > 1:
+        lo = P[0] + (faces[0] - centres[0]) * (P[1] - P[0]) / (centres[1] - centres[0])
+        hi = P[n - 1] + (faces[n] - centres[n - 1]) * (P[n - 1] - P[n - 2]) / (centres[n - 1] - centres[n - 2])
+    else:
+        lo = hi = P[0]
+    Pf[0], Pf[n] = max(lo, 0.5 * P[0]), max(hi, 0.5 * P[n - 1])
+    return Pf
+
+
+def consistent_w(g, P, faces, centres, w_lo, w_hi, body):
+    """w solving ngf's discrete planar momentum balance for the fluidity g (face coefficient
+    P_f / (dL gL + dR gR), P_f the face pressure; a still or moving wall at the low end; at the high
+    end a wall at w_hi or, body given, a free surface), and the shear stress through the low wall."""
+    n = len(centres)
+    Pf = face_pressures(P, faces, centres)
+    d_lo = [centres[i] - faces[i] for i in range(n)]
+    d_hi = [faces[i + 1] - centres[i] for i in range(n)]
+    # resistance of face k (the inverse of its coefficient): wall faces d g / P_f
+    res = [d_lo[0] * g[0] / Pf[0]] + [(d_hi[k - 1] * g[k - 1] + d_lo[k] * g[k]) / Pf[k] for k in range(1, n)]
+    res.append(d_hi[n - 1] * g[n - 1] / Pf[n])
     if body is not None:  # free surface: the flux through face k carries the weight above it
         flux = [body * (faces[-1] - faces[k]) for k in range(n + 1)]
     else:  # two walls: one uniform flux from the speed difference over the total resistance
-        flux = [(w_hi - w_lo) / (sum(r_lo) + sum(r_hi))] * (n + 1)
+        flux = [(w_hi - w_lo) / sum(res)] * (n + 1)
     w, prev = [], w_lo
-    for i in range(n):  # from the face below centre i (flux[i]) across the half cells between
-        prev = prev + flux[i] * (r_lo[i] + (r_hi[i - 1] if i > 0 else 0.0))
+    for i in range(n):  # across face i (the wall face for i = 0) to centre i
+        prev = prev + flux[i] * res[i]
         w.append(prev)
     return w, flux[0]
 
@@ -1229,20 +1250,23 @@ def section_transient(p3):
         p3.record("transient", "checker_on_steady_" + case, r["cmd"], probs, r["rc"], r["dt"], r["err"],
                   note="max deviation %.2g" % worst)
     pmap(args, lambda p: transient_point(p3, *p), pts)
-    levels = (100, 200, 400) if args.smoke else (100, 200, 400, 800)
+    levels = (200, 400, 800) if args.smoke else (200, 400, 800, 1600)
     ws = []
     for n in levels:
         r = p3.run("transient", "chute_surface_n%d" % n, "chute", ["grid.n=%d" % n])
-        ws.append((r["summary"] or {}).get("w_wall"))
+        # the flow rate (the integral of w over the layer, down to the free surface): the top
+        # cell's speed (summary w_wall) sits at H - h/2 and moves with the grid at first order
+        # (the shear rate does not vanish at the surface), so it is no measure of the order
+        ws.append((r["summary"] or {}).get("flow_rate_m2_per_s"))
     if all(isinstance(w, float) for w in ws):
         orders = [math.log2(abs(ws[k] - ws[k + 1]) / abs(ws[k + 1] - ws[k + 2])) if ws[k + 1] != ws[k + 2] else 99
                   for k in range(len(ws) - 2)]
-        probs = ["observed order %.3g of the chute's surface speed between n = %d and %d (second order expected)"
+        probs = ["observed order %.3g of the chute's flow rate between n = %d and %d (second order expected)"
                  % (p, levels[k], levels[k + 2]) for k, p in enumerate(orders) if not 1.8 <= p <= 2.6]
     else:
-        probs = ["a steady chute run failed: surface speeds %s" % ws]
+        probs = ["a steady chute run failed: flow rates %s" % ws]
     p3.record("transient", "chute_surface_order", "ngf run cases/chute.toml --set grid.n=%s" % "|".join(map(str, levels)),
-              probs, note="surface speeds %s" % ws)
+              probs, note="flow rates %s" % ws)
 
 
 # --- class 6: the parser and the sizes (what the fuzzer found), each a clean input error
