@@ -691,7 +691,7 @@ SECTIONS = ("grids", "txn", "inputs", "onset", "transient", "parse")
 SOLVER_REAL = ("solver.rtol", "solver.atol", "solver.ftol", "solver.t_end", "solver.ss_tol", "solver.mu_eps",
                "solver.arrest_ratio")
 SOLVER_INT = ("solver.max_iters", "solver.n_out", "solver.max_steps")
-INT_KEYS = ("grid.n", "grid.nr", "grid.nz") + SOLVER_INT
+INT_KEYS = ("grid.n", "grid.nr", "grid.nz", "limits.max_cells", "limits.max_outputs", "limits.max_series") + SOLVER_INT
 NAN_MEANS_UNSET = ("drive.wall_stress", "drive.inner_torque")
 MODES = ("steady", "transient", "transient-to-steady")
 AGREE = 1e-8  # steady vs transient-to-steady scalars; written transient w vs momentum for the written g
