@@ -596,12 +596,14 @@ def json_problems(path, what, finite=True):
 
 
 def result_files(out):
-    """Files under the output directory other than error.json and lock files."""
+    """Files under the output directory other than the error record (error.json and, beside it,
+    the resolved case of the failed run) and lock files."""
     left = []
     for root, _, files in os.walk(out):
         for f in files:
             rel = os.path.relpath(os.path.join(root, f), out)
-            if rel != "error.json" and not f.endswith(".lock") and f != "lock":
+            record = rel == "error.json" or (os.sep not in rel and rel.endswith(".resolved.toml"))
+            if not record and not f.endswith(".lock") and f != "lock":
                 left.append(rel)
     return sorted(left)
 
