@@ -278,6 +278,8 @@ TEST(Config, EveryBadValueIsAnInputErrorNamingItsKey) {
       {{"initial.g=0"}, {"initial.g", "positive"}},
       {{"initial.g=-inf"}, {"initial.g"}},
       {{"solver.ftol=1"}, {"solver.ftol", "(0, 1)"}},
+      {{"solver.ftol=5e-324"}, {"solver.ftol", "round-off"}},
+      {{"solver.rtol=1e-16"}, {"solver.rtol", "round-off"}},
       {{"solver.max_iters=0"}, {"solver.max_iters"}},
       {{"solver.max_iters=200000"}, {"solver.max_iters", "200000"}},
       {{"solver.arrest_ratio=1"}, {"solver.arrest_ratio"}},

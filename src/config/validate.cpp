@@ -293,9 +293,12 @@ void check_solver(const CaseConfig& c) {
           fmt::format("case.form = \"reduced\" is a steady form: use case.mode = \"steady\" (not \"{}\")", to_string(c.mode)));
   require(s.mu_eps > 0.0 && s.mu_eps < 1e-3, fmt::format("solver.mu_eps = {}: must lie in (0, 1e-3)", s.mu_eps));
   require(s.ftol > 0.0 && s.ftol < 1.0, fmt::format("solver.ftol = {}: must lie in (0, 1)", s.ftol));
+  // a scaled residual below about 1e-15 is round-off: such a tolerance can never be met
+  require(s.ftol >= 1e-15, fmt::format("solver.ftol = {}: below the round-off of the scaled residual (at least 1e-15)", s.ftol));
   require(s.max_iters >= 1 && s.max_iters <= 100000, fmt::format("solver.max_iters = {}: must lie in [1, 100000]", s.max_iters));
   require(s.arrest_ratio > 0.0 && s.arrest_ratio < 1.0, fmt::format("solver.arrest_ratio = {}: must lie in (0, 1)", s.arrest_ratio));
   require(s.rtol > 0.0 && s.rtol < 1.0, fmt::format("solver.rtol = {}: must lie in (0, 1)", s.rtol));
+  require(s.rtol >= 1e-14, fmt::format("solver.rtol = {}: IDA cannot integrate to less than round-off (at least 1e-14)", s.rtol));
   require(s.atol > 0.0, fmt::format("solver.atol = {}: must be positive", s.atol));
   check_t_end(c);
   require(s.max_steps >= 1, fmt::format("solver.max_steps = {}: must be at least 1", s.max_steps));
