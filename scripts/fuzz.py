@@ -660,7 +660,10 @@ def run_one(args, env, m, i):
     out, cwd = os.path.join(work, "out"), os.path.join(work, "cwd")
     os.makedirs(cwd)
     cmd = [c.replace("\0", "") for c in command_line(args, m, path, out)]  # no NUL in an argument
-    timeout = args.describe_timeout if m.command == "describe" else args.timeout
+    # describe at the largest allowed grid allocates that grid (1e6 cells, about 300 MB: 4.5 s in
+    # release on this machine, page faults and zeroing); ASan's allocator makes that 2 to 3 times
+    # slower, so a sanitizer build gets three times the describe budget
+    timeout = args.describe_timeout * (3.0 if args.sanitized else 1.0) if m.command == "describe" else args.timeout
     rc, stdout, stderr, dt = execute(cmd, cwd, env, timeout, args.mem_mb, args.sanitized)
     found = judge(m, rc, stdout, stderr, out, cwd, timeout)
     return {"rc": rc, "stderr": stderr, "time": dt, "findings": found, "cmd": cmd, "path": path, "work": work}
