@@ -214,8 +214,8 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
       throw SolverError(fmt::format("no flowing steady state: pseudo-transient continuation collapses towards "
                                     "g = 0 (after {} steps)", step + 1),
                         0, 0.0,
-                        "the scene is below its flow onset (e.g. a chute thinner than H_stop); "
-                        "mode = \"transient-to-steady\" shows the arrest in time");
+                        "the scene appears to be below its onset of flow (the drive too weak for the "
+                        "geometry); mode = \"transient-to-steady\" shows the arrest in time");
     const double r_new = r.residual_norm;
     // Switched evolution relaxation, with a floor on the growth: backward Euler is stable for
     // any step, and the relaxation towards steady state can be slow while the residual stalls.
