@@ -94,9 +94,13 @@ void check_material(const CaseConfig& c) {
   positive("material.phi", m.phi, "the solid fraction");
   positive("material.t0", m.t0, "the fluidity time scale in s");
   require(m.phi <= 1.0, fmt::format("material.phi = {}: a solid fraction cannot exceed 1", m.phi));
+  require(m.d >= 1e-9, fmt::format("material.d = {} m: below any grain (at least 1e-9 m)", m.d));
   require(std::isfinite(m.A) && m.A > 0.0,
           fmt::format("material.A = {}: must be positive; A = 0 is the local limit, which this solver "
                       "does not integrate (use output.local_solution = true for the local profile)", m.A));
+  // below that A^2 d^2 underflows against the local terms (the non-local term is round-off)
+  require(m.A >= 1e-6, fmt::format("material.A = {}: at least 1e-6 (below, the non-local term is round-off; the local "
+                                   "limit is output.local_solution = true)", m.A));
   require(std::isfinite(m.drho) && m.drho >= 0.0, fmt::format("material.drho = {}: must be >= 0", m.drho));
 }
 
@@ -144,8 +148,10 @@ void check_drive_pair(const CaseConfig& c, const char* speed_key, double speed, 
                       DriveKind load_kind, const std::string& load_what) {
   const std::string kind = to_string(c.drive.kind);
   if (c.drive.kind == DriveKind::speed) {
-    require(std::isfinite(speed) && speed != 0.0,
-            fmt::format("{} = {}: must be non-zero ({})", speed_key, speed, c.scene == SceneKind::annular ? "rad/s" : "m/s"));
+    const char* unit = c.scene == SceneKind::annular ? "rad/s" : "m/s";
+    require(std::isfinite(speed) && speed != 0.0, fmt::format("{} = {}: must be non-zero ({})", speed_key, speed, unit));
+    require(std::abs(speed) <= 1e6, fmt::format("{} = {} {}: at most 1e6 in magnitude (far beyond dense granular flow; "
+                                                "the inertial number would overflow)", speed_key, speed, unit));
     require(std::isnan(load), fmt::format("{} = {} is set but drive.kind = \"speed\" (remove it or set it to nan)", load_key, load));
   } else if (c.drive.kind == load_kind) {
     require(std::isfinite(load) && load != 0.0,
@@ -163,8 +169,11 @@ void check_drive(const CaseConfig& c) {
   else if (c.scene == SceneKind::annular)
     check_drive_pair(c, "drive.inner_speed", d.inner_speed, "drive.inner_torque", d.inner_torque, DriveKind::torque,
                      "torque per unit height in N m/m");
-  else if (c.scene == SceneKind::split_bottom)
+  else if (c.scene == SceneKind::split_bottom) {
     require(std::isfinite(d.omega0) && d.omega0 != 0.0, fmt::format("drive.omega0 = {}: must be non-zero (rad/s)", d.omega0));
+    require(std::abs(d.omega0) <= 1e6, fmt::format("drive.omega0 = {} rad/s: at most 1e6 in magnitude (far beyond dense "
+                                                   "granular flow; the inertial number would overflow)", d.omega0));
+  }
 }
 
 void check_pressure(const CaseConfig& c) {
