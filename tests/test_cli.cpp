@@ -573,7 +573,9 @@ TEST_F(Cli, ShippedCasesRun) {
     if (r.code == 0) {
       EXPECT_TRUE(fs::is_regular_file(out / (series ? "series.csv" : "summary.json"))) << listing(out);
       EXPECT_FALSE(fs::exists(out / "error.json")) << listing(out);
-      if (two_d && !series) EXPECT_TRUE(fs::is_regular_file(out / (c.stem().string() + ".xdmf"))) << listing(out);
+      if (two_d && !series) {
+        EXPECT_TRUE(fs::is_regular_file(out / (c.stem().string() + ".xdmf"))) << listing(out);
+      }
     }
   }
   EXPECT_TRUE(fs::is_empty(work)) << listing(work);
