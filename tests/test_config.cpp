@@ -565,3 +565,20 @@ TEST(Config, SchemaDocumentsEveryKey) {
       EXPECT_EQ(k.scenes, (std::vector<std::string>{"chute", "split_bottom"}));
     }
 }
+
+// Every probe is a summary entry: their number is bounded (a fuzzed case with 50 000 probe pairs
+// made ngf check run for minutes).
+TEST(Config, ProbeCountIsBounded) {
+  std::string list = "output.probes=[";
+  for (int k = 0; k < 1001; ++k) list += std::string(k ? ", " : "") + "0.5, 0.5";
+  list += "]";
+  try {
+    (void)load_case_file("cases/split_bottom.toml", {list});
+    ADD_FAILURE() << "1001 probes accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("output.probes: 1001 points; at most 1000"), std::string::npos) << e.what();
+  }
+  std::string ok = "output.probes=[";
+  for (int k = 0; k < 1000; ++k) ok += std::string(k ? ", " : "") + "0.5, 0.5";
+  EXPECT_NO_THROW((void)load_case_file("cases/split_bottom.toml", {ok + "]"}));
+}

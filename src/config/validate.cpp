@@ -323,6 +323,9 @@ void check_solver(const CaseConfig& c) {
 
 void check_probes(const CaseConfig& c) {
   const std::vector<double>& p = c.output.probes;
+  // each probe is a summary entry (and ngf check compares summaries entry by entry)
+  const std::size_t points = is_2d(c.scene) ? p.size() / 2 : p.size();
+  require(points <= 1000, fmt::format("output.probes: {} points; at most 1000 (the fields hold every cell)", points));
   if (!is_2d(c.scene)) {
     const auto [lo, hi] = domain_1d(c);
     for (double x : p)
