@@ -203,9 +203,11 @@ const ResultData::Field& series(const RunResult& r, const std::string& name) {
 }  // namespace
 
 // Written states between IDA's steps are IDA's interpolants; they are made consistent (w solved
-// for the written g) before any observer sees them. In a chute the wall stress is fixed by the
-// weight of the layer whatever g is, so every written wall stress ratio must be the final one; at
-// start-up (a layer nearly at rest) the interpolated velocities gave a wall stress 12 % off.
+// for the written g) before any observer sees them: the momentum residual of every recorded state
+// is what detects an interpolant. In a chute the wall stress is fixed by the weight of the layer
+// whatever g is, so every written wall stress ratio must also be the final one (since the 1D wall
+// flux is carried by the momentum balance from the free surface this holds by construction; it
+// guards that reading, while the residual check guards the states).
 TEST(Simulation, WrittenTransientStatesSatisfyMomentumBalance) {
   for (const char* scene : {"chute", "planar_shear", "annular"}) {
     SCOPED_TRACE(scene);
