@@ -84,7 +84,7 @@ std::optional<GridSize> ColumnScene::coarser(const GridSize& g) const {
   const GridSize gc{g.nx / 4, 0};
   // (the leading mode on this grid starts Newton better than a coarse solution: 1 to 5 iterations)
   if (stress_fixed() && discretize(g, Form::dynamic).estimate_is_mode) return std::nullopt;
-  if (stress_fixed() && !(discretize(gc, Form::dynamic).onset_lambda > 0.0)) return std::nullopt;
+  if (stress_fixed() && !(onset_lambda(gc) > 0.0)) return std::nullopt;
   return gc;
 }
 
@@ -94,7 +94,7 @@ double ColumnScene::P_drive_wall() const {
   return c_.pressure.P_top + m.phi * m.drho * layout_.G_n * depth;
 }
 
-SceneGrid ColumnScene::discretize(const GridSize& g, Form form) const {
+SceneGrid ColumnScene::specify(const GridSize& g, Form form) const {
   SceneGrid out;
   out.size = g;
   ModelSpec& s = out.spec;
@@ -135,15 +135,26 @@ SceneGrid ColumnScene::discretize(const GridSize& g, Form form) const {
                          : gmax * m.mu_s * (layout_.hi - layout_.lo) *
                                (layout_.geometry == Geometry::axisymmetric ? 1.0 / layout_.lo : 1.0);
   s.w_scale = w_drive;
+  return out;
+}
 
+void ColumnScene::add_first_guess(SceneGrid& out) const {
   // velocities consistent with the fluidity, so that mu = tau/P from the start
-  const AntiPlaneModel model(s);
-  std::vector<double> g_est = creep_estimate(m, axis, loc, out.g_nominal);
+  const AntiPlaneModel model(out.spec);
+  const LocalSolution loc = local_solution(out.spec);
+  std::vector<double> g_est = creep_estimate(c_.material, model.x_axis(), loc, out.g_nominal);
   for (double& v : g_est) v = std::log(v);
   out.y_estimate = consistent_state(model, g_est);
-  if (stress_fixed()) onset_start(out, model, loc, form);
+  if (stress_fixed()) onset_start(out, model, loc, out.spec.form);
+  const int n = model.cells();
   set_initial(out, [&](double g0) { return consistent_state(model, std::vector<double>(n, std::log(g0))); });
-  return out;
+}
+
+double ColumnScene::onset_lambda(const GridSize& g) const {
+  const SceneGrid sg = specify(g, Form::dynamic);
+  const AntiPlaneModel model(sg.spec);
+  const OnsetMode om = leading_mode(model, local_solution(sg.spec).mu);
+  return std::abs(om.lambda) <= om.lambda_error ? 0.0 : om.lambda;
 }
 
 bool ColumnScene::stress_fixed() const {
@@ -274,7 +285,8 @@ std::string ColumnScene::no_flow_advice(const std::string& /*fallback*/) const {
   if (!stress_fixed())
     return "the fluidity prescribed at a wall (g > 0) rules g = 0 out as a steady state, so the collapse towards it is "
            "a failure of the solve: try a finer or less stretched grid, or initial.kind = \"estimate\"";
-  const SceneGrid sg = discretize(grid(), Form::dynamic);
+  SceneGrid sg = specify(grid(), Form::dynamic);
+  sg.onset_lambda = onset_lambda(grid());
   if (!(sg.onset_lambda > 0.0)) return onset_reason(sg);
   return fmt::format("g = 0 is unstable on this grid (leading growth rate {:.3g}/t0 > 0 of the linearised fluidity "
                      "equation), so a flowing steady state exists and the solve lost it: try a finer or less "
@@ -302,7 +314,7 @@ std::optional<double> ColumnScene::onset_factor(const std::function<void(CaseCon
     CaseConfig c = c_;
     scale(c, k);
     const auto scene = Scene::create(c);
-    return scene->discretize(grid(), Form::dynamic).onset_lambda > 0.0;
+    return dynamic_cast<const ColumnScene&>(*scene).onset_lambda(grid()) > 0.0;
   };
   double lo = 1.0, hi = 2.0;
   for (int i = 0; !flows(hi); ++i) {
@@ -339,7 +351,7 @@ std::string ColumnScene::wall_drive_reason(const SceneGrid& sg, const std::strin
 }
 
 std::string ColumnScene::describe() const {
-  const SceneGrid sg = discretize();
+  const SceneGrid sg = specify(grid(), c_.form);
   const Axis axis(sg.spec.x_axis);
   const auto& P = sg.spec.P;
   const auto [Pmin, Pmax] = std::minmax_element(P.begin(), P.end());

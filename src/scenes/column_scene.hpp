@@ -36,8 +36,8 @@ class ColumnScene : public Scene {
  public:
   GridSize grid() const override { return {c_.grid.n, 0}; }
   std::optional<GridSize> coarser(const GridSize& g) const override;
-  using Scene::discretize;
-  SceneGrid discretize(const GridSize& g, Form form) const override;
+  SceneGrid specify(const GridSize& g, Form form) const override;
+  void add_first_guess(SceneGrid& s) const override;
   std::string w_name() const override { return layout_.w_name; }
   std::string w_unit() const override { return layout_.w_unit; }
   double w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const override;
@@ -55,6 +55,9 @@ class ColumnScene : public Scene {
   // alone, whatever g is; and g = 0 is a steady state (no prescribed g > 0). Then the linear
   // stability of g = 0 (model/linear_stability.hpp) tells before any solve whether it flows.
   bool stress_fixed() const;
+  // The leading eigenvalue of the linearised fluidity equation about g = 0 on grid g (as
+  // SceneGrid::onset_lambda, 0 within its round-off bound), without the first guess.
+  double onset_lambda(const GridSize& g) const;
   // Why a stress-fixed scene has no flowing steady state on grid `sg` (its onset_lambda <= 0), in
   // terms of what sets its stress ratio (chute: H against the discrete and continuous H_stop;
   // planar shear and annulus: the wall stress ratio of the drive). The default names the largest

@@ -21,7 +21,7 @@ std::unique_ptr<Scene> Scene::create(const CaseConfig& c) {
 
 ResolvedValues Scene::resolved() const {
   if (c_.initial.g) return {};
-  return {{"initial.g", discretize().initial_g}};
+  return {{"initial.g", initial_g(specify(grid(), c_.form))}};
 }
 
 bool Scene::uniform_start() const {

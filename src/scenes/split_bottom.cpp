@@ -46,8 +46,8 @@ class SplitBottom final : public Scene {
     if (!c_.solver.sequencing || g.nx < 32 || g.ny < 16) return std::nullopt;
     return GridSize{g.nx / 2, g.ny / 2};
   }
-  using Scene::discretize;
-  SceneGrid discretize(const GridSize& g, Form form) const override;
+  SceneGrid specify(const GridSize& g, Form form) const override;
+  void add_first_guess(SceneGrid& s) const override;
   std::string w_name() const override { return "omega"; }
   std::string w_unit() const override { return "rad/s"; }
   double w_wall(const AntiPlaneModel&, const std::vector<double>&) const override { return c_.drive.omega0; }
@@ -69,7 +69,7 @@ class SplitBottom final : public Scene {
   std::vector<double> probe_values(const AntiPlaneModel& m, const std::vector<double>& y) const;
 };
 
-SceneGrid SplitBottom::discretize(const GridSize& g, Form form) const {
+SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   const auto& geo = c_.geometry;
   const Material& m = c_.material;
   const double omega0 = c_.drive.omega0;
@@ -110,8 +110,16 @@ SceneGrid SplitBottom::discretize(const GridSize& g, Form form) const {
 
   // Nominal fluidity: a band of a few grains shearing at omega0 R_S over its width, at mu ~ mu_s.
   out.g_nominal = std::abs(omega0) * geo.R_S / (10.0 * m.d) / m.mu_s;
+  return out;
+}
+
+void SplitBottom::add_first_guess(SceneGrid& out) const {
+  const auto& geo = c_.geometry;
+  const double omega0 = c_.drive.omega0;
+  const Axis ax(out.spec.x_axis), ay(*out.spec.y_axis);
+  const int nx = ax.n(), ny = ay.n(), n = nx * ny;
   // First guess: a vertical band at R_S of width H/4, uniform fluidity.
-  const double width = std::max(0.25 * geo.H, 2.0 * m.d);
+  const double width = std::max(0.25 * geo.H, 2.0 * c_.material.d);
   auto state = [&](double gv) {
     std::vector<double> y(2L * n);
     for (int j = 0; j < ny; ++j)
@@ -125,7 +133,6 @@ SceneGrid SplitBottom::discretize(const GridSize& g, Form form) const {
   };
   out.y_estimate = state(0.3 * out.g_nominal);
   set_initial(out, state);
-  return out;
 }
 
 SplitBottom::Diag SplitBottom::diagnose(const AntiPlaneModel& m, const double* y, bool band) const {
@@ -258,7 +265,7 @@ void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, 
 }
 
 std::string SplitBottom::describe() const {
-  const SceneGrid sg = discretize();
+  const SceneGrid sg = specify(grid(), c_.form);
   const Axis ax(sg.spec.x_axis), ay(*sg.spec.y_axis);
   const auto& geo = c_.geometry;
   std::string t;

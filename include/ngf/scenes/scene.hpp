@@ -70,8 +70,15 @@ class Scene {
   virtual std::optional<GridSize> coarser(const GridSize& g) const = 0;
   // The scene on a grid with the given form (the case's form, or dynamic for the reduced
   // form's start): specification, scales and initial state.
-  virtual SceneGrid discretize(const GridSize& g, Form form) const = 0;
+  SceneGrid discretize(const GridSize& g, Form form) const {
+    SceneGrid s = specify(g, form);
+    add_first_guess(s);
+    return s;
+  }
   SceneGrid discretize() const { return discretize(grid(), c_.form); }
+  // The specification and scales alone (size, spec, g_nominal; no first guess, y0 empty): what
+  // `ngf describe` and the resolved case need, at O(cells) cost with no solve of any kind.
+  virtual SceneGrid specify(const GridSize& g, Form form) const = 0;
 
   // Values only the scene can resolve ("initial.g"), for the resolved case.
   ResolvedValues resolved() const;
@@ -96,12 +103,17 @@ class Scene {
 
  protected:
   explicit Scene(CaseConfig c) : c_(std::move(c)) {}
+  // The first guess on a specified grid: y_estimate, y0 and initial_desc (and, where the scene
+  // can tell, onset_lambda), usually through set_initial.
+  virtual void add_first_guess(SceneGrid& s) const = 0;
   // initial.kind resolved by the mode: the estimate for steady solves, a uniform g otherwise.
   bool uniform_start() const;
+  // initial.g of the case, else 1e-3 of the grid's nominal fluidity.
+  double initial_g(const SceneGrid& s) const { return c_.initial.g ? *c_.initial.g : 1e-3 * s.g_nominal; }
   // y0 and the description from the estimate and a uniform state builder.
   template <class UniformFn>
   void set_initial(SceneGrid& s, UniformFn uniform) const {
-    s.initial_g = c_.initial.g ? *c_.initial.g : 1e-3 * s.g_nominal;
+    s.initial_g = initial_g(s);
     if (uniform_start()) {
       s.y0 = uniform(s.initial_g);
       s.initial_desc = uniform_desc(s.initial_g);
