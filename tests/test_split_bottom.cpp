@@ -6,11 +6,10 @@
 //  - the dome is lower under P_top = 240.7 Pa than unconfined;
 //  - a smaller A gives a narrower band (A = 0.1 against 0.4 at H = 20 mm);
 //  - the torques balance at steady state (|T_drive + T_still| / T_drive at round-off level);
-//  - grid convergence (split_width = d): probe values converge with an observed order above 1
-//    from 30 x 15 to 120 x 60 against 240 x 120 (their successive changes are not monotone: the
-//    error of probe 1 changes sign between 60 x 30 and 120 x 60); the torque too with the C1
-//    split profile and cells clustered at the split (the linear profile's kinks limit it to first
-//    order: measured and printed).
+//  - grid convergence (split_width = d): probe values converge regularly at order 2 (a band) on
+//    40 x 20, 80 x 40, 160 x 80, which share one map (faces on the kinks of the data); the torque
+//    converges with the C1 split profile and cells clustered at the split (the linear profile's
+//    kinks limit it to about first order: measured and printed).
 #include <gtest/gtest.h>
 #include <fmt/core.h>
 
@@ -88,20 +87,31 @@ TEST(SplitBottom, TorquesBalance) {
 }
 
 TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
-  // grids refined by 2 with the same smooth stretching, the finest (240 x 120) the reference:
-  // e_k = |q_k - q_ref|, p = log2(e_0/e_2) / 2 over the two refinements from 30 x 15 to 120 x 60
+  // grids refined by 2 from 40 x 20, multiples of the 20 x 10 base on which the faces at the kinks
+  // of the data are placed, so all three share one map; the probes are interpolated cubically.
+  // Measured (H = 31 mm): successive changes fall by 3.7 to 4.2 on the three probes that change
+  // by more than 1e-4 (order 1.9 to 2.1; on 80 -> 160 -> 320 by 3.8 to 4.3), and every probe's
+  // changes keep their sign; the fourth moves by 1e-5 and is not yet in its asymptotic range.
   std::vector<RunResult> runs;
-  for (int k = 0; k < 4; ++k) {
-    const int nr = 30 << k, nz = 15 << k;
-    runs.push_back(run({"geometry.H=0.031", fmt::format("grid.nr={}", nr), fmt::format("grid.nz={}", nz), "solver.ftol=1e-12"}));
+  for (int k = 0; k < 3; ++k) {
+    runs.push_back(run({"geometry.H=0.031", fmt::format("grid.nr={}", 40 << k), fmt::format("grid.nz={}", 20 << k),
+                        "solver.ftol=1e-12"}));
     ASSERT_TRUE(runs.back().converged);
   }
   for (std::size_t k = 0; k < 4; ++k) {
-    const double ref = probe(runs[3], k), e0 = std::abs(probe(runs[0], k) - ref), e2 = std::abs(probe(runs[2], k) - ref);
-    const double p = 0.5 * std::log2(e0 / e2);
-    fmt::print("  probe {}: {:.6f} {:.6f} {:.6f} {:.6f}  observed order {:.2f}\n", k, probe(runs[0], k), probe(runs[1], k),
-               probe(runs[2], k), ref, p);
-    EXPECT_GT(p, 1.0) << "probe " << k;
+    const double d1 = probe(runs[0], k) - probe(runs[1], k), d2 = probe(runs[1], k) - probe(runs[2], k);
+    const double p = std::log2(std::abs(d1 / d2));
+    fmt::print("  probe {}: {:.7f} {:.7f} {:.7f}  changes {:.2e} {:.2e}, observed order {:.2f}\n", k, probe(runs[0], k),
+               probe(runs[1], k), probe(runs[2], k), d1, d2, p);
+    EXPECT_GT(d1 * d2, 0.0) << "probe " << k << ": the change reverses its sign";
+    if (std::abs(d1) > 1e-4) {
+      EXPECT_GT(p, 1.7) << "probe " << k;
+      EXPECT_LT(p, 2.3) << "probe " << k;
+    }
+    // the in-run Richardson estimate of the finest grid (its coarser sequencing level is 80 x 40)
+    const auto& pr = runs[2].summary["probes"][k];
+    ASSERT_TRUE(pr.contains("w_norm_error_estimate")) << pr.dump();
+    EXPECT_NEAR(pr["w_norm_error_estimate"].get<double>(), std::abs(d2) / 3.0, 1e-9) << "probe " << k;
   }
 }
 
@@ -133,13 +143,13 @@ TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
 }
 
 // With the smooth (C1) fall of the bottom speed over a resolved width the torque converges at
-// better than first order (w = 10 mm, uniform grids 30 x 15 ... 120 x 60).
+// better than first order (w = 10 mm, uniform grids 20 x 10 ... 80 x 40, faces on the ends of the fall).
 TEST(SplitBottom, SmoothRampTorqueConverges) {
   std::vector<double> t;
   for (int k = 0; k < 3; ++k) {
     const RunResult r = run({"geometry.H=0.031", "geometry.split_width=0.01", "geometry.split_profile=\"smooth\"",
-                             "grid.r_beta=0", "grid.z_beta=0", fmt::format("grid.nr={}", 30 << k),
-                             fmt::format("grid.nz={}", 15 << k), "solver.ftol=1e-12"});
+                             "grid.r_beta=0", "grid.z_beta=0", fmt::format("grid.nr={}", 20 << k),
+                             fmt::format("grid.nz={}", 10 << k), "solver.ftol=1e-12"});
     ASSERT_TRUE(r.converged);
     t.push_back(r.summary["torque_drive_Nm"].get<double>());
   }

@@ -34,6 +34,8 @@ double bottom_speed(double a, double b, double R_S, double w, double omega0, boo
 
 namespace {
 
+constexpr int kPinBaseR = 20, kPinBaseZ = 10;  // the base grid of the kept faces
+
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 class SplitBottom final : public Scene {
@@ -83,7 +85,20 @@ SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   const double rb = c_.grid.r_beta, zb = c_.grid.z_beta, wb = c_.grid.r_wall_beta;
   s.x_axis = {geo.R_shaft, geo.R_out, g.nx, rb > 0 ? Cluster::interior : (wb > 0 ? Cluster::both : Cluster::none),
               rb > 0 ? rb : wb, geo.R_S, wb};
+  // Faces on the kinks of the data: the ends of the split ramp (R_S for a sharp split) and the depth
+  // where the pressure reaches its floor P_min (a kink of I in z). Each is placed on a fixed base
+  // grid of 20 x 10 cells and carried to the grid by its multiple, so every grid whose sizes are
+  // multiples of 20 x 10 has the same map and its error falls regularly with h (docs/model.md section 8).
+  s.x_axis.pins = geo.split_width > 0.0 ? std::vector<double>{geo.R_S - 0.5 * geo.split_width, geo.R_S + 0.5 * geo.split_width}
+                                        : std::vector<double>{geo.R_S};
+  s.x_axis.pin_base = kPinBaseR;
   s.y_axis = AxisSpec{0.0, geo.H, g.ny, zb > 0 ? Cluster::low : Cluster::none, zb, 0.0};
+  const double weight = m.phi * m.drho * c_.G;
+  const double floor_depth = weight > 0.0 ? (c_.pressure.P_min - c_.pressure.P_top) / weight : 0.0;
+  if (floor_depth > 0.0 && floor_depth < geo.H) {
+    s.y_axis->pins = {geo.H - floor_depth};
+    s.y_axis->pin_base = kPinBaseZ;
+  }
   const Axis ax(s.x_axis), ay(*s.y_axis);
   const int nx = ax.n(), ny = ay.n();
   // the product in 64 bits: two unknowns per cell are indexed in int (config bounds the cells)
@@ -193,8 +208,8 @@ std::vector<double> SplitBottom::probe_values(const AntiPlaneModel& m, const std
   const auto pr = probes();
   std::vector<double> out;
   for (std::size_t k = 0; k < pr.size(); k += 2)
-    out.push_back(bilinear(m.x_axis().centres(), m.y_axis().centres(), v, pr[k] * c_.geometry.R_S,
-                           pr[k + 1] * c_.geometry.H, false));
+    out.push_back(bicubic(m.x_axis().centres(), m.y_axis().centres(), v, pr[k] * c_.geometry.R_S,
+                          pr[k + 1] * c_.geometry.H));
   return out;
 }
 
@@ -233,9 +248,9 @@ void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, 
     const double r = pr[k] * geo.R_S, z = pr[k + 1] * geo.H;
     probes.push_back({{"r_over_R_S", pr[k]},
                       {"z_over_H", pr[k + 1]},
-                      {"w_norm", bilinear(rc, zc, w_norm, r, z, false)},
-                      {"g_per_s", std::exp(bilinear(rc, zc, ln_g, r, z, false))},
-                      {"mu", bilinear(rc, zc, f.mu, r, z, false)}});
+                      {"w_norm", bicubic(rc, zc, w_norm, r, z)},
+                      {"g_per_s", std::exp(bicubic(rc, zc, ln_g, r, z))},
+                      {"mu", bicubic(rc, zc, f.mu, r, z)}});
   }
   // Richardson extrapolation of the probe values from the last two sequencing levels (grids
   // refined by 2 with the same mapping, second order): q + (q - q_coarse)/3, and the size of the

@@ -262,9 +262,10 @@ Plan make_plan(bool two_d, bool smoke) {
     p.solver_grid = {smoke ? 100 : 400};
     p.transient_grid = {smoke ? 50 : 200};
   } else {
-    p.sweep = smoke ? std::vector<Grid>{{16, 8}, {32, 16}}
+    // multiples of 20 x 10: the split-bottom grids with the same map (faces on the kinks of the data)
+    p.sweep = smoke ? std::vector<Grid>{{20, 10}, {40, 20}}
                     : std::vector<Grid>{{20, 10}, {40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}};
-    p.reference = smoke ? std::vector<Grid>{{48, 24}, {64, 32}, {96, 48}}
+    p.reference = smoke ? std::vector<Grid>{{60, 30}, {80, 40}, {120, 60}}
                         : std::vector<Grid>{{240, 120}, {320, 160}, {480, 240}};
     p.solver_grid = smoke ? Grid{32, 16} : Grid{80, 40};
     p.transient_grid = smoke ? Grid{16, 8} : Grid{40, 20};
@@ -333,7 +334,8 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
   const fs::path path = fs::path(opt_.out_dir) / ("reference_" + st.name + ".json");
   std::string grids;
   for (const auto& g : plan.reference) grids += g.name() + " ";
-  const std::string key = hash_key(st.text + ngf::version + grids + std::to_string(s.size()) + "steady-v1");
+  const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + grids +
+                                   std::to_string(s.size()) + "steady-v1");
   nlohmann::json ref = load_json(path);
   if (ref.value("key", "") == key) {
     std::cout << fmt::format("  reference: cached {} ({})\n", path.string(), ref.value("created", ""));
@@ -364,6 +366,7 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
          {"case", st.path},
          {"created", today()},
          {"ngf_version", ngf::version},
+         {"results_revision", ngf::results_revision},
          {"method", "Richardson extrapolation (order 2) of the two finest grids; steady, solver.ftol 1e-12 (2D 1e-11)"},
          {"grids", grids},
          {"scalar", st.scalar},
@@ -492,7 +495,7 @@ void WorkPrecision::transient_study(const Study& st, const Plan& plan) {
   const Grid& g = plan.transient_grid;
   const std::vector<std::string> base = concat({"series.key=\"\"", "output.snapshots=true"}, g.sets());
   const fs::path path = fs::path(opt_.out_dir) / ("reference_transient_" + st.name + ".json");
-  const std::string key = hash_key(st.text + ngf::version + g.name() + "transient-v1");
+  const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + g.name() + "transient-v1");
   nlohmann::json ref = load_json(path);
   if (ref.value("key", "") != key) {
     std::cout << fmt::format("  transient reference: rtol 1e-10 on {} (once; cached in {})\n", g.name(), path.string());

@@ -1,5 +1,5 @@
 // Interpolation of cell-centred fields on structured grids: along one axis and bilinearly on a
-// tensor grid, held or extrapolated linearly beyond the outermost centres.
+// tensor grid, held or extrapolated linearly beyond the outermost centres; cubic on a tensor grid.
 #pragma once
 #include <vector>
 
@@ -14,5 +14,13 @@ double interpolate(const std::vector<double>& centres, const std::vector<double>
 // With one row of cells (yc of size 1) it is `interpolate` along x.
 double bilinear(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
                 double x, double y, bool extrapolate = false);
+
+// Cubic interpolation on a tensor grid: the 4 x 4 centres about (x, y) (the stencil shifted inwards
+// at the edges), Lagrange weights on the stretched centres. Its error is O(h^4) where f is smooth,
+// so a probe's value converges as the field does, with no O(h^2) term that depends on where the
+// probe falls between centres. Outside the centres, or on fewer than 4 centres in a direction, it
+// is `bilinear` (held).
+double bicubic(const std::vector<double>& xc, const std::vector<double>& yc, const std::vector<double>& f,
+               double x, double y);
 
 }  // namespace ngf

@@ -19,12 +19,21 @@ struct AxisSpec {
   double beta = 0.0;         // stretching strength (0: uniform)
   double center = 0.0;       // Cluster::interior: the point where cells are smallest (m)
   double end_beta = 0.0;     // Cluster::interior: extra tanh clustering towards both ends (0: none)
+  // Positions strictly inside (lo, hi) that must be faces: kinks of boundary data or coefficients,
+  // so that no cell straddles one. Each is given the face index round(pin_base s_k) of the pin_base
+  // grid (s_k its parameter in the unpinned map), scaled by n / pin_base; the parameter is then
+  // remapped piecewise linearly between pins. So every grid n = pin_base 2^k has the same map (the
+  // coarser grids of a sequencing hierarchy are subsets of the finer ones) and the error expands
+  // regularly in h. pin_base = 0: n.
+  std::vector<double> pins{};
+  int pin_base = 0;
 };
 
 // A 1D axis of n cells. Faces come from a smooth map of a uniform parameter (tanh towards the
 // ends, sinh about an interior point), so the
 // ratio of neighbouring cell sizes is 1 + O(h) and the finite-volume scheme stays second order;
-// centres are the midpoints of their faces.
+// centres are the midpoints of their faces. With pins the map is smooth between pins (a pin is a
+// face where the ratio of neighbouring sizes may jump by a fixed factor, the same on every grid).
 class Axis {
  public:
   explicit Axis(const AxisSpec& spec);
