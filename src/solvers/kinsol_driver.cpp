@@ -121,7 +121,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   user.la = &la;
   detail::check_flag(KINSetLinearSolver(mem, la.LS, la.A), "KINSetLinearSolver");
   detail::check_flag(KINSetJacFn(mem, kin_jacobian), "KINSetJacFn");
-  detail::check_flag(KINSetMaxSetupCalls(mem, 1), "KINSetMaxSetupCalls");  // exact Newton
+  detail::check_flag(KINSetMaxSetupCalls(mem, std::max(1, opt.max_setup_calls)), "KINSetMaxSetupCalls");
   detail::check_flag(KINSetFuncNormTol(mem, opt.ftol), "KINSetFuncNormTol");
   detail::check_flag(KINSetScaledStepTol(mem, opt.steptol), "KINSetScaledStepTol");
   detail::check_flag(KINSetNumMaxIters(mem, opt.max_iters), "KINSetNumMaxIters");
@@ -151,7 +151,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   res.stats.newton_iters = counter(KINGetNumNonlinSolvIters, mem, "KINGetNumNonlinSolvIters");
   res.stats.residual_evals = counter(KINGetNumFuncEvals, mem, "KINGetNumFuncEvals");
   res.stats.jacobian_evals = counter(KINGetNumJacEvals, mem, "KINGetNumJacEvals");
-  res.stats.linear_setups = res.stats.jacobian_evals;  // exact Newton: one setup per Jacobian
+  res.stats.linear_setups = res.stats.jacobian_evals;  // one setup (factorisation) per Jacobian
   res.stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return res;
 }
@@ -166,6 +166,12 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     KinsolOptions first = opt;
     if (opt.method == KinsolOptions::Method::automatic) first.max_iters = std::min(opt.max_iters, 25);
     direct = kinsol_solve(sys, y0, first);
+    if (!direct.converged && first.max_setup_calls > 1) {  // modified Newton stalled: exact Newton
+      first.max_setup_calls = 1;
+      const SolverStats spent = direct.stats;
+      direct = kinsol_solve(sys, y0, first);
+      direct.stats += spent;
+    }
     if (direct.converged) {
       if (path) *path = "newton";
       return direct;
@@ -195,6 +201,7 @@ KinsolResult steady_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   const int max_steps = 400;
   KinsolOptions ptc = opt;
   ptc.max_iters = 20;
+  ptc.max_setup_calls = 1;
   for (; step < max_steps; ++step) {
     ptc.dt = dt;
     // A pseudo-time step need only be solved well relative to the residual it starts from: its

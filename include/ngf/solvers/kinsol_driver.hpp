@@ -16,6 +16,10 @@ struct KinsolOptions {
   double steptol = 1e-14;     // scaled step tolerance
   int max_iters = 100;
   bool line_search = true;
+  // Newton iterations per Jacobian evaluation and factorisation: 1 is exact Newton; more is
+  // modified Newton (the factorisation reused while the residual falls), for starts already close
+  // to the solution (a prolonged coarse solution). Continuation steps always use exact Newton.
+  int max_setup_calls = 1;
   // Pseudo-transient term: solves F(y, (y - y_ref)/dt) = 0 when dt > 0 (one backward-Euler step).
   double dt = 0.0;
   const std::vector<double>* y_ref = nullptr;
