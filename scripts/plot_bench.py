@@ -20,6 +20,10 @@ For each CSV present in DIR a PNG of the same stem is written beside it:
                       grid per case, error against the converged discrete steady
                       state; rows err_w and err_g, every point labelled with the
                       value of the swept control
+  wp_probes.csv    -> wp_probes.png     2D cases: probe error of the grid value and
+                      of the in-run Richardson value, and the estimate, over the
+                      grid; on the time axis also the recorded P2 finite-element
+                      peer and the targets of issue 11
   wp_transient.csv -> wp_transient.png  IDA rtol sweep, error at fixed output
                       times against an rtol = 1e-10 run; one panel per case, lines
                       err_w and err_g, points labelled with rtol, and the dashed
@@ -59,7 +63,18 @@ COLUMNS = {
                   "ratio_to_floor", "err_w", "err_g", "status"],
     "wp_transient": ["case", "scene", "grid", "rtol", "min_wall_s", "floor_s", "ratio_to_floor", "ida_steps",
                      "err_w", "err_g", "status"],
+    "wp_probes": ["case", "scene", "grid", "unknowns", "min_wall_s", "floor_s", "ratio_to_floor", "err_probe",
+                  "err_richardson", "estimate", "status"],
 }
+
+# The P2 finite-element peer of issue 11 (FEniCS, monotone Newton with MUMPS, P2 x P2; H = 50 mm
+# unconfined, linear split of width d): recorded, not recomputed here. (h in mm, solve s, error)
+# with the error max over the four default probes of |omega/omega0 - truth|, its truth a Richardson
+# value of ngf's that agrees with this benchmark's probe reference to 1e-6. Drawn on the time axis
+# of the split_bottom panel only (it has no floor of ngf's).
+P2_PEER = {"split_bottom": [(2.5, 0.25, 1.0e-3), (1.25, 1.28, 4.2e-5), (0.625, 7.98, 1.5e-5), (0.3125, 76.0, 9e-6)]}
+# The targets of issue 11 (error, seconds): probe error <= 1e-4 in 0.15 s, 3e-5 in 0.5 s, 1e-5 in 2 s.
+PROBE_TARGETS = [(1e-4, 0.15), (3e-5, 0.5), (1e-5, 2.0)]
 
 
 class Fail(Exception):
@@ -273,7 +288,37 @@ def plot_transient(all_rows, rows, xlabel, out, notdrawn):
     finish(fig, axes, "work-precision: IDA tolerance sweep against an rtol = 1e-10 run", out)
 
 
-PLOTS = {"wp_steady": plot_steady, "wp_solver": plot_solver, "wp_transient": plot_transient}
+def plot_probes(all_rows, rows, xlabel, out, notdrawn):
+    cases = ordered(r["case"] for r in all_rows)
+    fig, axes = make_figure(1, len(cases))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    on_time = xlabel == X_AXES["time"][1]
+    for j, case in enumerate(cases):
+        ax = axes[0, j]
+        crows = sorted((r for r in rows if r["case"] == case), key=grid_size)
+        draw_series(ax, points(crows, "err_probe", notdrawn), colours[0], "o", "ngf: grid value",
+                    lambda r: r["grid"])
+        draw_series(ax, points(crows, "err_richardson", notdrawn), colours[1], "s",
+                    "ngf: in-run Richardson value")
+        draw_series(ax, points(crows, "estimate", notdrawn), colours[0], "", "ngf: estimate of the grid value's error")
+        if ax.lines:
+            ax.lines[-1].set_linestyle(":")
+        if on_time and case in P2_PEER:
+            pts = P2_PEER[case]
+            ax.plot([p[1] for p in pts], [p[2] for p in pts], "k-", marker="D", ms=5, lw=1.0,
+                    label="P2 finite elements (recorded peer)")
+            for h, t, e in pts:
+                annotate(ax, t, e, f"h {h:g} mm", "k")
+            for e, t in PROBE_TARGETS:
+                ax.plot([t], [e], marker="*", color="red", ms=9, ls="none", label="issue 11 targets")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("max over probes |w/w_wall - ref|")
+        ax.set_title(case, fontsize=10)
+    finish(fig, axes, "work-precision: probe values against the probe reference", out)
+
+
+PLOTS = {"wp_steady": plot_steady, "wp_solver": plot_solver, "wp_transient": plot_transient,
+         "wp_probes": plot_probes}
 
 
 def process(directory, stem, xcol, xlabel):

@@ -1,14 +1,16 @@
 #!/usr/bin/python3
 """CTest smoke test of the work-precision benchmark (`ngf bench --wp --smoke`).
 
-Runs the benchmark at its smoke size into OUT and checks what it wrote: the three CSV files
+Runs the benchmark at its smoke size into OUT and checks what it wrote: the four CSV files
 with their headers, every run ok with finite, non-negative errors and positive times; the
 accuracy trends that must hold at any size (no timing assertions):
   - steady sweep: on every scene whose solution is not reproduced exactly by the scheme, the
     field error on the finest grid is below the coarsest grid's, per strategy;
   - solver sweep: the tight ftol is at least as accurate as the loose one (Newton strategies);
   - transient sweep: the error falls with rtol;
-and, when matplotlib is present, that scripts/plot_bench.py draws the three PNG files.
+  - probe sweep (2D): the probe error falls with the grid, the in-run Richardson value beats the
+    grid value on the finest grid;
+and, when matplotlib is present, that scripts/plot_bench.py draws the four PNG files.
 
     tests/check_wp_smoke.py NGF OUT
 """
@@ -23,6 +25,7 @@ HEADERS = {
     "wp_steady.csv": "case,scene,strategy,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,err_scalar,scalar,status",
     "wp_solver.csv": "case,scene,grid,strategy,parameter,value,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,status",
     "wp_transient.csv": "case,scene,grid,rtol,min_wall_s,floor_s,ratio_to_floor,ida_steps,err_w,err_g,status",
+    "wp_probes.csv": "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,status",
 }
 failures = []
 
@@ -70,7 +73,7 @@ def main():
                 continue
             if not (num(r, "min_wall_s") > 0 and num(r, "floor_s") > 0):
                 fail(f"{where}: time or floor not positive")
-            for k in ("err_w", "err_g"):
+            for k in ("err_probe", "err_richardson") if name == "wp_probes.csv" else ("err_w", "err_g"):
                 if not (num(r, k) >= 0):
                     fail(f"{where}: {k} = {r[k]}")
     cases = sorted({r["case"] for r in data["wp_steady.csv"]})
@@ -109,6 +112,18 @@ def main():
         e0, e1 = num(rs[0], "err_g"), num(rs[-1], "err_g")
         if not (e1 < e0):
             fail(f"transient {case}: err_g {e0:.3g} at rtol {rs[0]['rtol']} -> {e1:.3g} at {rs[-1]['rtol']}")
+    # probe sweep (2D cases): the error falls with the grid, and on the finest grid the in-run
+    # Richardson value is the better one
+    probe_cases = sorted({r["case"] for r in data["wp_probes.csv"]})
+    if "split_bottom" not in probe_cases:
+        fail(f"probe sweep covers {probe_cases}")
+    for case in probe_cases:
+        rs = sorted((r for r in data["wp_probes.csv"] if r["case"] == case), key=lambda r: int(r["unknowns"]))
+        e0, e1, r1 = num(rs[0], "err_probe"), num(rs[-1], "err_probe"), num(rs[-1], "err_richardson")
+        if not (e1 < e0):
+            fail(f"probes {case}: err_probe {e0:.3g} on {rs[0]['grid']} -> {e1:.3g} on {rs[-1]['grid']}")
+        if not (r1 < e1):
+            fail(f"probes {case}: Richardson error {r1:.3g} not below the grid value's {e1:.3g} on {rs[-1]['grid']}")
     # the diagrams (only where Debian's matplotlib is present)
     try:
         import matplotlib  # noqa: F401

@@ -1,13 +1,14 @@
 // The work-precision benchmark (see include/ngf/studies/bench.hpp): run time against error for every
 // shipped scene and solver strategy.
 //
-// Three studies, each written as a CSV file (schemas in BENCHMARKS.md):
+// Four studies, each written as a CSV file (schemas in BENCHMARKS.md):
 //   wp_steady.csv     grid-refinement sweep per strategy; error against a continuum reference
 //                     (Richardson extrapolation of the two finest of three reference grids, cached
 //                     with its provenance and the observed order as a check);
 //   wp_solver.csv     the strategies on one grid with their control swept (ftol, switch threshold);
 //                     error against the fully converged discrete steady state of that grid;
-//   wp_transient.csv  IDA over rtol; error at fixed output times against an rtol = 1e-10 run.
+//   wp_transient.csv  IDA over rtol; error at fixed output times against an rtol = 1e-10 run;
+//   wp_probes.csv     2D: probe values (grid and in-run Richardson) over the grid, against a probe reference.
 // Every time is the minimum over repeats of the solve's wall time and is also given as a multiple
 // of one Jacobian evaluation + factorisation + solve of the same scene and grid (the floor),
 // measured in the same run.
@@ -250,6 +251,9 @@ void save_json(const fs::path& p, const nlohmann::json& j) {
 // The grids of a study.
 struct Plan {
   std::vector<Grid> sweep, reference;  // reference: three grids, finest last
+  // 2D: probe sweep (multiples of 40 x 20, so that each grid's coarser sequencing level has the same
+  // map and its in-run Richardson value is valid) and the two grids of the probe reference
+  std::vector<Grid> probe_sweep, probe_reference;
   Grid solver_grid, transient_grid;
   std::vector<double> ftols, ida_kinsol_ss, ida_ss, rtols;
 };
@@ -267,6 +271,9 @@ Plan make_plan(bool two_d, bool smoke) {
                     : std::vector<Grid>{{20, 10}, {40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}};
     p.reference = smoke ? std::vector<Grid>{{60, 30}, {80, 40}, {120, 60}}
                         : std::vector<Grid>{{240, 120}, {320, 160}, {480, 240}};
+    p.probe_sweep = smoke ? std::vector<Grid>{{40, 20}, {80, 40}}
+                          : std::vector<Grid>{{40, 20}, {80, 40}, {120, 60}, {160, 80}, {240, 120}, {320, 160}};
+    p.probe_reference = smoke ? std::vector<Grid>{{120, 60}, {160, 80}} : std::vector<Grid>{{320, 160}, {480, 240}};
     p.solver_grid = smoke ? Grid{32, 16} : Grid{80, 40};
     p.transient_grid = smoke ? Grid{16, 8} : Grid{40, 20};
   }
@@ -310,6 +317,7 @@ class WorkPrecision {
   void steady_study(const Study& st, const Plan& plan);
   void solver_study(const Study& st, const Plan& plan);
   void transient_study(const Study& st, const Plan& plan);
+  void probe_study(const Study& st, const Plan& plan);
   double floor_of(const Study& st, const Grid& g, const std::vector<double>& y);
   nlohmann::json continuum_reference(const Study& st, const Plan& plan, const Samples& s);
 
@@ -319,6 +327,8 @@ class WorkPrecision {
   std::string csv_solver_ =
       "case,scene,grid,strategy,parameter,value,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,status\n";
   std::string csv_transient_ = "case,scene,grid,rtol,min_wall_s,floor_s,ratio_to_floor,ida_steps,err_w,err_g,status\n";
+  std::string csv_probes_ =
+      "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,status\n";
   std::string md_;
   std::map<std::string, double> floors_;
 };
@@ -437,6 +447,84 @@ void WorkPrecision::steady_study(const Study& st, const Plan& plan) {
     }
     md_ += fmt::format("| {} | {} | {:.3g} | {:.2e} | {:.2e} | {:.2e} |{}\n", g.name(), g.unknowns(), 1e3 * floor, e_w, e_g,
                        e_q, row);
+  }
+}
+
+// The probe values of a 2D scene (w/w_wall at the summary's probes, cubic interpolation) on the probe
+// sweep, steady with grid sequencing: the grid value and the in-run Richardson value (from the
+// coarser sequencing level, with its error estimate), both against a probe reference (Richardson,
+// order 2, of the two reference grids, cached like the field reference).
+void WorkPrecision::probe_study(const Study& st, const Plan& plan) {
+  const auto probe_values = [](const RunResult& r, const char* key) {
+    std::vector<double> v;
+    for (const auto& p : r.summary["probes"]) v.push_back(p.contains(key) ? p[key].get<double>() : NAN);
+    return v;
+  };
+  const fs::path path = fs::path(opt_.out_dir) / ("reference_probes_" + st.name + ".json");
+  const Grid& gc = plan.probe_reference[0];
+  const Grid& gf = plan.probe_reference[1];
+  const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + gc.name() +
+                                   gf.name() + "probes-v1");
+  nlohmann::json ref = load_json(path);
+  if (ref.value("key", "") != key) {
+    std::cout << fmt::format("  probe reference: computing on {} and {} (once; cached in {})\n", gc.name(), gf.name(),
+                             path.string());
+    std::vector<std::vector<double>> q;
+    for (const Grid* g : {&gc, &gf}) {
+      const Solution sol = timed_run(st, concat(concat(k_steady, g->sets()), {"solver.ftol=1e-11"}), 1);
+      if (!sol.ok) throw SolverError("bench: the probe reference solve on " + g->name() + " failed: " + sol.status);
+      q.push_back(probe_values(sol.out, "w_norm"));
+    }
+    std::vector<double> qr(q[1].size()), change(q[1].size());
+    for (std::size_t k = 0; k < qr.size(); ++k) {
+      qr[k] = richardson(gc.n, gf.n, q[0][k], q[1][k]);
+      change[k] = std::abs(qr[k] - q[1][k]);
+    }
+    ref = {{"key", key},
+           {"case", st.path},
+           {"created", today()},
+           {"ngf_version", ngf::version},
+           {"results_revision", ngf::results_revision},
+           {"method", "Richardson extrapolation (order 2) of the probe values (w/w_wall, cubic interpolation) of " +
+                          gc.name() + " and " + gf.name() + "; steady, solver.ftol 1e-11"},
+           {"values", q},
+           {"w_norm", qr},
+           {"change_by_extrapolation", *std::max_element(change.begin(), change.end())}};
+    save_json(path, ref);
+  } else {
+    std::cout << fmt::format("  probe reference: cached {} ({})\n", path.string(), ref.value("created", ""));
+  }
+  const std::vector<double> qr = ref["w_norm"].get<std::vector<double>>();
+  md_ += fmt::format("\n### {}: probe values\n\nReference: {} (the extrapolation changes them by {:.1e}). Errors: max over "
+                     "the {} probes of |w/w_wall - ref|, for the grid value and for the in-run Richardson value "
+                     "(`probes[k].w_norm_richardson`, from the coarser sequencing level); estimate: the largest "
+                     "`w_norm_error_estimate`, the estimate of the grid value's error.\n\n| grid | unknowns | solve ms | x "
+                     "floor | err grid value | err Richardson | estimate |\n|---|---|---|---|---|---|---|\n",
+                     st.name, ref["method"].get<std::string>(), ref["change_by_extrapolation"].get<double>(), qr.size());
+  for (const auto& g : plan.probe_sweep) {
+    const Solution sol = timed_run(st, concat(k_steady, g.sets()), opt_.repeats);
+    double e = NAN, er = NAN, est = NAN, fl = NAN;
+    if (sol.ok) {
+      const auto q = probe_values(sol.out, "w_norm"), qrich = probe_values(sol.out, "w_norm_richardson"),
+                 qe = probe_values(sol.out, "w_norm_error_estimate");
+      e = er = est = 0.0;
+      for (std::size_t k = 0; k < qr.size() && k < q.size(); ++k) {
+        e = std::max(e, std::abs(q[k] - qr[k]));
+        er = std::max(er, std::abs(qrich[k] - qr[k]));
+        est = std::max(est, qe[k]);
+        if (!std::isfinite(qrich[k])) er = NAN;
+        if (!std::isfinite(qe[k])) est = NAN;
+      }
+      fl = floor_of(st, g, sol.out.y);
+    }
+    std::cout << fmt::format("  {:>8} {:>10} ms {:>8} x floor   err probe {:>9} Richardson {:>9} estimate {:>9}  {}\n",
+                             g.name(), fmt_num(1e3 * sol.best), fmt_num(sol.best / fl), fmt_num(e), fmt_num(er),
+                             fmt_num(est), sol.ok ? "" : sol.status);
+    csv_probes_ += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", st.name, st.scene, g.name(), g.unknowns(),
+                               fmt_num(sol.best), fmt_num(fl), fmt_num(sol.best / fl), fmt_num(e), fmt_num(er),
+                               fmt_num(est), sol.ok ? "ok" : sol.status);
+    md_ += fmt::format("| {} | {} | {:.3g} | {:.3g} | {:.2e} | {:.2e} | {:.2e} |\n", g.name(), g.unknowns(), 1e3 * sol.best,
+                       sol.best / fl, e, er, est);
   }
 }
 
@@ -606,17 +694,22 @@ int WorkPrecision::run() {
     solver_study(st, plan);
     std::cout << fmt::format("{}: transient rtol sweep on {}\n", st.name, plan.transient_grid.name());
     transient_study(st, plan);
+    if (st.two_d) {
+      std::cout << fmt::format("{}: probe sweep (grid values and their in-run Richardson values)\n", st.name);
+      probe_study(st, plan);
+    }
   }
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const fs::path dir(opt_.out_dir);
   write_text_atomic((dir / "wp_steady.csv").string(), csv_steady_);
   write_text_atomic((dir / "wp_solver.csv").string(), csv_solver_);
   write_text_atomic((dir / "wp_transient.csv").string(), csv_transient_);
+  write_text_atomic((dir / "wp_probes.csv").string(), csv_probes_);
   write_text_atomic((dir / "wp.md").string(),
                     fmt::format("## Work-precision tables ({}, ngf {}, {} repeats{}; {:.0f} s)\n", today(), ngf::version,
                                 opt_.repeats, opt_.smoke ? ", smoke size" : "", total) +
                         md_);
-  std::cout << fmt::format("written: {}/wp_steady.csv, wp_solver.csv, wp_transient.csv, wp.md ({:.0f} s)\n", opt_.out_dir,
+  std::cout << fmt::format("written: {}/wp_steady.csv, wp_solver.csv, wp_transient.csv, wp_probes.csv, wp.md ({:.0f} s)\n", opt_.out_dir,
                            total);
   return 0;
 }
