@@ -113,6 +113,26 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
     ASSERT_TRUE(pr.contains("w_norm_error_estimate")) << pr.dump();
     EXPECT_NEAR(pr["w_norm_error_estimate"].get<double>(), std::abs(d2) / 3.0, 1e-9) << "probe " << k;
   }
+  // the torque (linear split) converges at about order 1.45, regularly: the extrapolation with the
+  // observed order of the finest grid and its two coarser levels (measured: order 1.45 at 160 x 80,
+  // extrapolated 1.643824e-5 N m; 1.643867e-5 from 320 x 160, 2.6e-5 relative apart)
+  const auto t = [&](int k) { return runs[k].summary["torque_drive_Nm"].get<double>(); };
+  const double pt = std::log2((t(0) - t(1)) / (t(1) - t(2)));
+  fmt::print("  torque: {:.7e} {:.7e} {:.7e}  observed order {:.2f}\n", t(0), t(1), t(2), pt);
+  EXPECT_GT(pt, 1.3);
+  EXPECT_LT(pt, 1.7);
+  const auto& ex = runs[2].summary["torque_extrapolation"];
+  ASSERT_TRUE(ex["torque_drive_Nm"].is_number()) << ex.dump();
+  EXPECT_NEAR(ex["observed_order"].get<double>(), pt, 1e-9);  // its levels are the 80 x 40 and 40 x 20 runs
+  const double t_star = ex["torque_drive_Nm"].get<double>();
+  EXPECT_NEAR(t_star, t(2) + (t(2) - t(1)) / (std::pow(2.0, pt) - 1.0), 1e-12 * t(2));
+  EXPECT_LT(std::abs(t_star - t(2)), std::abs(t(2) - t(1)));
+  // a grid whose coarser levels leave the 20 x 10 family says why there is no extrapolation
+  const RunResult off = run({"geometry.H=0.031", "grid.nr=120", "grid.nz=60"});  // levels 60 x 30, 30 x 15
+  ASSERT_TRUE(off.converged);
+  EXPECT_FALSE(off.summary["torque_extrapolation"].contains("torque_drive_Nm"));
+  EXPECT_NE(off.summary["torque_extrapolation"]["reason"].get<std::string>().find("multiples"), std::string::npos)
+      << off.summary["torque_extrapolation"].dump();
 }
 
 // Torque convergence with split_width = d. With the C1 profile (geometry.split_profile =

@@ -69,6 +69,7 @@ class SplitBottom final : public Scene {
     return c_.output.probes.empty() ? std::vector<double>{0.5, 0.5, 0.8, 0.5, 0.8, 0.9, 1.0, 0.5} : c_.output.probes;
   }
   std::vector<double> probe_values(const AntiPlaneModel& m, const std::vector<double>& y) const;
+  nlohmann::json torque_extrapolation(const AntiPlaneModel& m, double torque, const ReportContext& ctx) const;
 };
 
 SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
@@ -213,6 +214,42 @@ std::vector<double> SplitBottom::probe_values(const AntiPlaneModel& m, const std
   return out;
 }
 
+// The driving torque extrapolated from the grid and its two coarser sequencing levels with the
+// order they show: T* = T0 + (T0 - T1) / (2^p - 1), p = log2((T2 - T1) / (T1 - T0)). The torque
+// converges at an order below 2 (about 1.45 with the linear split; docs/model.md), so the probes'
+// order-2 Richardson value would be wrong for it. Only where the three grids halve exactly and
+// share one map (multiples of 20 x 10: the grid a multiple of 80 x 40), and the changes shrink
+// with one sign; otherwise only the reason (no value).
+nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double t0, const ReportContext& ctx) const {
+  const auto reason = [](const std::string& why) { return nlohmann::json{{"reason", why}}; };
+  if (!ctx.levels || ctx.levels->size() < 2) return reason("fewer than two coarser sequencing levels");
+  const LevelScalars& l1 = ctx.levels->back();
+  const LevelScalars& l2 = (*ctx.levels)[ctx.levels->size() - 2];
+  const GridSize g0{m.nx(), m.ny()};
+  const auto same_map = [](const GridSize& g) { return g.nx % kPinBaseR == 0 && g.ny % kPinBaseZ == 0; };
+  if (!(l1.size.nx * 2 == g0.nx && l1.size.ny * 2 == g0.ny && l2.size.nx * 2 == l1.size.nx && l2.size.ny * 2 == l1.size.ny))
+    return reason("the coarser levels do not halve the grid exactly");
+  if (!(same_map(g0) && same_map(l1.size) && same_map(l2.size)))
+    return reason(fmt::format("the grids {}, {}, {} are not all multiples of {} x {} (grid.nr, grid.nz multiples of "
+                              "{} x {} are)",
+                              g0.name(), l1.size.name(), l2.size.name(), kPinBaseR, kPinBaseZ, 4 * kPinBaseR, 4 * kPinBaseZ));
+  const auto torque_of = [](const LevelScalars& l) -> double {
+    for (const auto& v : l.scalars)
+      if (v.name == "torque_drive") return v.value;
+    return NAN;
+  };
+  const double t1 = torque_of(l1), t2 = torque_of(l2);
+  const double d0 = t0 - t1, d1 = t1 - t2;
+  if (!(d0 * d1 > 0.0 && std::abs(d0) < std::abs(d1))) return reason("the changes do not shrink with one sign");
+  const double p = std::log2(d1 / d0);
+  const double t_star = t0 + d0 / (std::pow(2.0, p) - 1.0);
+  return {{"torque_drive_Nm", t_star},
+          {"observed_order", p},
+          {"relative_change", std::abs(t_star - t0) / std::abs(t0)},
+          {"grids", {g0.name(), l1.size.name(), l2.size.name()}},
+          {"torques_Nm", {t0, t1, t2}}};
+}
+
 void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx,
                          nlohmann::json& s, ResultData& data) const {
   const auto& geo = c_.geometry;
@@ -264,6 +301,7 @@ void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, 
     }
   }
   s["probes"] = probes;
+  s["torque_extrapolation"] = torque_extrapolation(m, d.torque_drive, ctx);
 
   data.string_attrs["geometry"] = "axisymmetric";
   data.string_attrs["coordinate"] = "r,z";

@@ -109,6 +109,7 @@ struct Simulation::Sequenced {
   std::string path;
   std::unique_ptr<AntiPlaneModel> coarse_model;
   std::vector<double> coarse_y;
+  std::vector<LevelScalars> levels;  // the coarser levels' scalars, coarsest first
 };
 
 Simulation::Simulation(CaseConfig c) : c_(std::move(c)), scene_(Scene::create(c_)) {}
@@ -173,6 +174,8 @@ Simulation::Sequenced Simulation::steady_sequenced(const GridSize& g, Form form,
     coarse_path = rc.path;
     coarse_stats = rc.r.stats;
     start = prolong(*mc, rc.r.y, model);
+    out.levels = std::move(rc.levels);
+    out.levels.push_back({*gc, scene_->series_scalars(*mc, rc.r.y.data())});
     out.coarse_y = std::move(rc.r.y);
     out.coarse_model = std::move(mc);
   }
@@ -223,6 +226,7 @@ void Simulation::solve_steady() {
         path_ = s.path;
         coarse_model_ = std::move(s.coarse_model);
         coarse_y_ = std::move(s.coarse_y);
+        levels_ = std::move(s.levels);
       }
     }
   } catch (const SolverError& e) {
@@ -455,6 +459,7 @@ RunResult Simulation::collect() {
   if (coarse_model_) {
     ctx.coarse_model = coarse_model_.get();
     ctx.coarse_y = &coarse_y_;
+    ctx.levels = &levels_;
   }
   scene_->report(*model_, y_, ctx, out.summary, out.data);
   out.resolved_case = resolved_case();
