@@ -23,7 +23,8 @@ For each CSV present in DIR a PNG of the same stem is written beside it:
   wp_probes.csv    -> wp_probes.png     2D cases: probe error of the grid value and
                       of the in-run Richardson value, and the estimate, over the
                       grid; on the time axis also the recorded P2 finite-element
-                      peer and the targets of issue 11
+                      peer and the targets of issue 11; second row: the torque's
+                      relative error, grid value and extrapolated
   wp_transient.csv -> wp_transient.png  IDA rtol sweep, error at fixed output
                       times against an rtol = 1e-10 run; one panel per case, lines
                       err_w and err_g, points labelled with rtol, and the dashed
@@ -64,7 +65,7 @@ COLUMNS = {
     "wp_transient": ["case", "scene", "grid", "rtol", "min_wall_s", "floor_s", "ratio_to_floor", "ida_steps",
                      "err_w", "err_g", "status"],
     "wp_probes": ["case", "scene", "grid", "unknowns", "min_wall_s", "floor_s", "ratio_to_floor", "err_probe",
-                  "err_richardson", "estimate", "status"],
+                  "err_richardson", "estimate", "err_torque", "err_torque_extrapolated", "status"],
 }
 
 # The P2 finite-element peer of issue 11 (FEniCS, monotone Newton with MUMPS, P2 x P2; H = 50 mm
@@ -290,7 +291,7 @@ def plot_transient(all_rows, rows, xlabel, out, notdrawn):
 
 def plot_probes(all_rows, rows, xlabel, out, notdrawn):
     cases = ordered(r["case"] for r in all_rows)
-    fig, axes = make_figure(1, len(cases))
+    fig, axes = make_figure(2, len(cases))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     on_time = xlabel == X_AXES["time"][1]
     for j, case in enumerate(cases):
@@ -314,7 +315,16 @@ def plot_probes(all_rows, rows, xlabel, out, notdrawn):
         ax.set_xlabel(xlabel)
         ax.set_ylabel("max over probes |w/w_wall - ref|")
         ax.set_title(case, fontsize=10)
-    finish(fig, axes, "work-precision: probe values against the probe reference", out)
+        ax = axes[1, j]
+        draw_series(ax, points(crows, "err_torque", notdrawn), colours[2], "o", "torque: grid value",
+                    lambda r: r["grid"])
+        draw_series(ax, points(crows, "err_torque_extrapolated", notdrawn), colours[3], "s",
+                    "torque: extrapolated with its observed order")
+        if on_time:
+            ax.plot([2.0], [1e-4], marker="*", color="red", ms=9, ls="none", label="issue 11 targets")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("relative error of torque_drive_Nm")
+    finish(fig, axes, "work-precision: probe values and torque against the reference", out)
 
 
 PLOTS = {"wp_steady": plot_steady, "wp_solver": plot_solver, "wp_transient": plot_transient,

@@ -25,7 +25,8 @@ HEADERS = {
     "wp_steady.csv": "case,scene,strategy,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,err_scalar,scalar,status",
     "wp_solver.csv": "case,scene,grid,strategy,parameter,value,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,status",
     "wp_transient.csv": "case,scene,grid,rtol,min_wall_s,floor_s,ratio_to_floor,ida_steps,err_w,err_g,status",
-    "wp_probes.csv": "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,status",
+    "wp_probes.csv": "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,"
+    "err_torque,err_torque_extrapolated,status",
 }
 failures = []
 
@@ -124,6 +125,11 @@ def main():
             fail(f"probes {case}: err_probe {e0:.3g} on {rs[0]['grid']} -> {e1:.3g} on {rs[-1]['grid']}")
         if not (r1 < e1):
             fail(f"probes {case}: Richardson error {r1:.3g} not below the grid value's {e1:.3g} on {rs[-1]['grid']}")
+        t0, t1 = num(rs[0], "err_torque"), num(rs[-1], "err_torque")
+        if not (t1 < t0):
+            fail(f"probes {case}: torque error {t0:.3g} on {rs[0]['grid']} -> {t1:.3g} on {rs[-1]['grid']}")
+        if not (num(rs[-1], "err_torque_extrapolated") >= 0):
+            fail(f"probes {case}: no extrapolated torque on {rs[-1]['grid']} (its levels are multiples of 20 x 10)")
     # the diagrams (only where Debian's matplotlib is present)
     try:
         import matplotlib  # noqa: F401

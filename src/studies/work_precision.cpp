@@ -328,7 +328,8 @@ class WorkPrecision {
       "case,scene,grid,strategy,parameter,value,min_wall_s,floor_s,ratio_to_floor,err_w,err_g,status\n";
   std::string csv_transient_ = "case,scene,grid,rtol,min_wall_s,floor_s,ratio_to_floor,ida_steps,err_w,err_g,status\n";
   std::string csv_probes_ =
-      "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,status\n";
+      "case,scene,grid,unknowns,min_wall_s,floor_s,ratio_to_floor,err_probe,err_richardson,estimate,err_torque,"
+      "err_torque_extrapolated,status\n";
   std::string md_;
   std::map<std::string, double> floors_;
 };
@@ -464,16 +465,19 @@ void WorkPrecision::probe_study(const Study& st, const Plan& plan) {
   const Grid& gc = plan.probe_reference[0];
   const Grid& gf = plan.probe_reference[1];
   const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + gc.name() +
-                                   gf.name() + "probes-v1");
+                                   gf.name() + "probes-v2");
   nlohmann::json ref = load_json(path);
   if (ref.value("key", "") != key) {
     std::cout << fmt::format("  probe reference: computing on {} and {} (once; cached in {})\n", gc.name(), gf.name(),
                              path.string());
     std::vector<std::vector<double>> q;
+    double torque_ref = NAN;
     for (const Grid* g : {&gc, &gf}) {
       const Solution sol = timed_run(st, concat(concat(k_steady, g->sets()), {"solver.ftol=1e-11"}), 1);
       if (!sol.ok) throw SolverError("bench: the probe reference solve on " + g->name() + " failed: " + sol.status);
       q.push_back(probe_values(sol.out, "w_norm"));
+      const auto& ex = sol.out.summary.value("torque_extrapolation", nlohmann::json::object());
+      if (g == &gf && ex.contains("torque_drive_Nm")) torque_ref = ex["torque_drive_Nm"].get<double>();
     }
     std::vector<double> qr(q[1].size()), change(q[1].size());
     for (std::size_t k = 0; k < qr.size(); ++k) {
@@ -489,22 +493,31 @@ void WorkPrecision::probe_study(const Study& st, const Plan& plan) {
                           gc.name() + " and " + gf.name() + "; steady, solver.ftol 1e-11"},
            {"values", q},
            {"w_norm", qr},
+           // the finest grid's torque extrapolated with its observed order (the torque converges
+           // below order 2, so the order-2 value of the field reference would be biased)
+           {"torque_drive_Nm", std::isfinite(torque_ref) ? nlohmann::json(torque_ref) : nlohmann::json(nullptr)},
            {"change_by_extrapolation", *std::max_element(change.begin(), change.end())}};
     save_json(path, ref);
   } else {
     std::cout << fmt::format("  probe reference: cached {} ({})\n", path.string(), ref.value("created", ""));
   }
   const std::vector<double> qr = ref["w_norm"].get<std::vector<double>>();
+  const double tr = ref.contains("torque_drive_Nm") && ref["torque_drive_Nm"].is_number() ? ref["torque_drive_Nm"].get<double>() : NAN;
   md_ += fmt::format("\n### {}: probe values\n\nReference: {} (the extrapolation changes them by {:.1e}). Errors: max over "
                      "the {} probes of |w/w_wall - ref|, for the grid value and for the in-run Richardson value "
                      "(`probes[k].w_norm_richardson`, from the coarser sequencing level); estimate: the largest "
-                     "`w_norm_error_estimate`, the estimate of the grid value's error.\n\n| grid | unknowns | solve ms | x "
-                     "floor | err grid value | err Richardson | estimate |\n|---|---|---|---|---|---|---|\n",
-                     st.name, ref["method"].get<std::string>(), ref["change_by_extrapolation"].get<double>(), qr.size());
+                     "`w_norm_error_estimate`, the estimate of the grid value's error. Torque: relative error of "
+                     "`torque_drive_Nm` and of `torque_extrapolation` against the finest reference grid's "
+                     "`torque_extrapolation` ({:.7g} N m).\n\n| grid | unknowns | solve ms | x floor | err grid value | "
+                     "err Richardson | estimate | err torque | err torque extrapolated |\n|---|---|---|---|---|---|---|---|---|\n",
+                     st.name, ref["method"].get<std::string>(), ref["change_by_extrapolation"].get<double>(), qr.size(), tr);
   for (const auto& g : plan.probe_sweep) {
     const Solution sol = timed_run(st, concat(k_steady, g.sets()), opt_.repeats);
-    double e = NAN, er = NAN, est = NAN, fl = NAN;
+    double e = NAN, er = NAN, est = NAN, fl = NAN, et = NAN, etx = NAN;
     if (sol.ok) {
+      et = std::abs(sol.out.summary["torque_drive_Nm"].get<double>() - tr) / std::abs(tr);
+      const auto& ex = sol.out.summary.value("torque_extrapolation", nlohmann::json::object());
+      if (ex.contains("torque_drive_Nm")) etx = std::abs(ex["torque_drive_Nm"].get<double>() - tr) / std::abs(tr);
       const auto q = probe_values(sol.out, "w_norm"), qrich = probe_values(sol.out, "w_norm_richardson"),
                  qe = probe_values(sol.out, "w_norm_error_estimate");
       e = er = est = 0.0;
@@ -517,14 +530,15 @@ void WorkPrecision::probe_study(const Study& st, const Plan& plan) {
       }
       fl = floor_of(st, g, sol.out.y);
     }
-    std::cout << fmt::format("  {:>8} {:>10} ms {:>8} x floor   err probe {:>9} Richardson {:>9} estimate {:>9}  {}\n",
+    std::cout << fmt::format("  {:>8} {:>10} ms {:>8} x floor   err probe {:>9} Richardson {:>9} estimate {:>9}   "
+                             "torque {:>9} extrapolated {:>9}  {}\n",
                              g.name(), fmt_num(1e3 * sol.best), fmt_num(sol.best / fl), fmt_num(e), fmt_num(er),
-                             fmt_num(est), sol.ok ? "" : sol.status);
-    csv_probes_ += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", st.name, st.scene, g.name(), g.unknowns(),
+                             fmt_num(est), fmt_num(et), fmt_num(etx), sol.ok ? "" : sol.status);
+    csv_probes_ += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", st.name, st.scene, g.name(), g.unknowns(),
                                fmt_num(sol.best), fmt_num(fl), fmt_num(sol.best / fl), fmt_num(e), fmt_num(er),
-                               fmt_num(est), sol.ok ? "ok" : sol.status);
-    md_ += fmt::format("| {} | {} | {:.3g} | {:.3g} | {:.2e} | {:.2e} | {:.2e} |\n", g.name(), g.unknowns(), 1e3 * sol.best,
-                       sol.best / fl, e, er, est);
+                               fmt_num(est), fmt_num(et), fmt_num(etx), sol.ok ? "ok" : sol.status);
+    md_ += fmt::format("| {} | {} | {:.3g} | {:.3g} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n", g.name(), g.unknowns(),
+                       1e3 * sol.best, sol.best / fl, e, er, est, et, etx);
   }
 }
 
