@@ -89,7 +89,7 @@ SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   // Faces on the kinks of the data: the ends of the split ramp (R_S for a sharp split) and the depth
   // where the pressure reaches its floor P_min (a kink of I in z). Each is placed on a fixed base
   // grid of 20 x 10 cells and carried to the grid by its multiple, so every grid whose sizes are
-  // multiples of 20 x 10 has the same map and its error falls regularly with h (docs/model.md section 8).
+  // multiples of 20 x 10 has the same map and its error falls regularly with h (docs/model.md section 6).
   s.x_axis.pins = geo.split_width > 0.0 ? std::vector<double>{geo.R_S - 0.5 * geo.split_width, geo.R_S + 0.5 * geo.split_width}
                                         : std::vector<double>{geo.R_S};
   s.x_axis.pin_base = kPinBaseR;
@@ -223,22 +223,18 @@ std::vector<double> SplitBottom::probe_values(const AntiPlaneModel& m, const std
 nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double t0, const ReportContext& ctx) const {
   const auto reason = [](const std::string& why) { return nlohmann::json{{"reason", why}}; };
   if (!ctx.levels || ctx.levels->size() < 2) return reason("fewer than two coarser sequencing levels");
-  const LevelScalars& l1 = ctx.levels->back();
-  const LevelScalars& l2 = (*ctx.levels)[ctx.levels->size() - 2];
-  const GridSize g0{m.nx(), m.ny()};
+  const AntiPlaneModel& m1 = *ctx.levels->back().model;
+  const AntiPlaneModel& m2 = *(*ctx.levels)[ctx.levels->size() - 2].model;
+  const GridSize g0{m.nx(), m.ny()}, g1{m1.nx(), m1.ny()}, g2{m2.nx(), m2.ny()};
   const auto same_map = [](const GridSize& g) { return g.nx % kPinBaseR == 0 && g.ny % kPinBaseZ == 0; };
-  if (!(l1.size.nx * 2 == g0.nx && l1.size.ny * 2 == g0.ny && l2.size.nx * 2 == l1.size.nx && l2.size.ny * 2 == l1.size.ny))
+  if (!(g1.nx * 2 == g0.nx && g1.ny * 2 == g0.ny && g2.nx * 2 == g1.nx && g2.ny * 2 == g1.ny))
     return reason("the coarser levels do not halve the grid exactly");
-  if (!(same_map(g0) && same_map(l1.size) && same_map(l2.size)))
+  if (!(same_map(g0) && same_map(g1) && same_map(g2)))
     return reason(fmt::format("the grids {}, {}, {} are not all multiples of {} x {} (grid.nr, grid.nz multiples of "
                               "{} x {} are)",
-                              g0.name(), l1.size.name(), l2.size.name(), kPinBaseR, kPinBaseZ, 4 * kPinBaseR, 4 * kPinBaseZ));
-  const auto torque_of = [](const LevelScalars& l) -> double {
-    for (const auto& v : l.scalars)
-      if (v.name == "torque_drive") return v.value;
-    return NAN;
-  };
-  const double t1 = torque_of(l1), t2 = torque_of(l2);
+                              g0.name(), g1.name(), g2.name(), kPinBaseR, kPinBaseZ, 4 * kPinBaseR, 4 * kPinBaseZ));
+  const double t1 = diagnose(m1, ctx.levels->back().y.data(), false).torque_drive;
+  const double t2 = diagnose(m2, (*ctx.levels)[ctx.levels->size() - 2].y.data(), false).torque_drive;
   const double d0 = t0 - t1, d1 = t1 - t2;
   if (!(d0 * d1 > 0.0 && std::abs(d0) < std::abs(d1))) return reason("the changes do not shrink with one sign");
   const double p = std::log2(d1 / d0);
@@ -246,7 +242,7 @@ nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double
   return {{"torque_drive_Nm", t_star},
           {"observed_order", p},
           {"relative_change", std::abs(t_star - t0) / std::abs(t0)},
-          {"grids", {g0.name(), l1.size.name(), l2.size.name()}},
+          {"grids", {g0.name(), g1.name(), g2.name()}},
           {"torques_Nm", {t0, t1, t2}}};
 }
 
@@ -292,8 +288,8 @@ void SplitBottom::report(const AntiPlaneModel& m, const std::vector<double>& y, 
   // Richardson extrapolation of the probe values from the last two sequencing levels (grids
   // refined by 2 with the same mapping, second order): q + (q - q_coarse)/3, and the size of the
   // correction as an error estimate of the fine-grid value. Only for an exact ratio of 2.
-  if (ctx.coarse_model && 2 * ctx.coarse_model->nx() == m.nx() && 2 * ctx.coarse_model->ny() == m.ny()) {
-    const std::vector<double> qc = probe_values(*ctx.coarse_model, *ctx.coarse_y);
+  if (const SolvedLevel* c = ctx.coarse(); c && 2 * c->model->nx() == m.nx() && 2 * c->model->ny() == m.ny()) {
+    const std::vector<double> qc = probe_values(*c->model, c->y);
     for (std::size_t k = 0; k < probes.size() && k < qc.size(); ++k) {
       const double q = probes[k]["w_norm"].get<double>();
       probes[k]["w_norm_richardson"] = q + (q - qc[k]) / 3.0;

@@ -107,9 +107,7 @@ std::string to_string(EndState s) {
 struct Simulation::Sequenced {
   KinsolResult r;
   std::string path;
-  std::unique_ptr<AntiPlaneModel> coarse_model;
-  std::vector<double> coarse_y;
-  std::vector<LevelScalars> levels;  // the coarser levels' scalars, coarsest first
+  std::vector<SolvedLevel> levels;  // the coarser levels, coarsest first
 };
 
 Simulation::Simulation(CaseConfig c) : c_(std::move(c)), scene_(Scene::create(c_)) {}
@@ -175,9 +173,7 @@ Simulation::Sequenced Simulation::steady_sequenced(const GridSize& g, Form form,
     coarse_stats = rc.r.stats;
     start = prolong(*mc, rc.r.y, model);
     out.levels = std::move(rc.levels);
-    out.levels.push_back({*gc, scene_->series_scalars(*mc, rc.r.y.data())});
-    out.coarse_y = std::move(rc.r.y);
-    out.coarse_model = std::move(mc);
+    out.levels.push_back({std::move(mc), std::move(rc.r.y)});
   }
   // From a prolonged coarse solution Newton starts O(h^2) close: on a 2D grid, where the sparse
   // factorisation is most of the cost, one factorisation serves several iterations (modified
@@ -224,8 +220,6 @@ void Simulation::solve_steady() {
         Sequenced s = steady_sequenced(grid_->size, c_.form, *grid_, *model_);
         r = std::move(s.r);
         path_ = s.path;
-        coarse_model_ = std::move(s.coarse_model);
-        coarse_y_ = std::move(s.coarse_y);
         levels_ = std::move(s.levels);
       }
     }
@@ -456,11 +450,7 @@ RunResult Simulation::collect() {
   fill_data(out.data, f, seconds_);
   ReportContext ctx;
   ctx.fields = &f;
-  if (coarse_model_) {
-    ctx.coarse_model = coarse_model_.get();
-    ctx.coarse_y = &coarse_y_;
-    ctx.levels = &levels_;
-  }
+  ctx.levels = &levels_;
   scene_->report(*model_, y_, ctx, out.summary, out.data);
   out.resolved_case = resolved_case();
   out.data.case_text = out.resolved_case;

@@ -49,18 +49,18 @@ struct NamedScalar {
   double value = 0.0;
 };
 
-// The scalars (series_scalars) of a solved sequencing level.
-struct LevelScalars {
-  GridSize size;
-  std::vector<NamedScalar> scalars;
+// A solved coarser level of grid sequencing: its model and steady state.
+struct SolvedLevel {
+  std::unique_ptr<AntiPlaneModel> model;
+  std::vector<double> y;
 };
 
 // What a finished solve hands to the scene's report besides the state.
 struct ReportContext {
   const Fields* fields = nullptr;                      // the fields of the state (computed once by the caller)
-  const std::vector<double>* coarse_y = nullptr;       // the state of the last coarser sequencing level
-  const AntiPlaneModel* coarse_model = nullptr;        // and its model (nullptr: none)
-  const std::vector<LevelScalars>* levels = nullptr;   // every coarser level, coarsest first (nullptr: none)
+  const std::vector<SolvedLevel>* levels = nullptr;    // the coarser sequencing levels, coarsest first (nullptr: none)
+  // The next coarser level (the last of `levels`), nullptr if none.
+  const SolvedLevel* coarse() const { return levels && !levels->empty() ? &levels->back() : nullptr; }
 };
 
 class Scene {

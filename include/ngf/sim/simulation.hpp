@@ -90,9 +90,7 @@ class Simulation {
   std::unique_ptr<Scene> scene_;
   std::unique_ptr<SceneGrid> grid_;
   std::unique_ptr<AntiPlaneModel> model_;
-  std::unique_ptr<AntiPlaneModel> coarse_model_;  // the last coarser sequencing level (Richardson)
-  std::vector<double> coarse_y_;
-  std::vector<LevelScalars> levels_;  // the scalars of every coarser sequencing level, coarsest first
+  std::vector<SolvedLevel> levels_;  // the coarser sequencing levels, coarsest first (Richardson, extrapolation)
   std::vector<std::shared_ptr<Observer>> observers_;
   std::unique_ptr<TimeLoop> loop_;
   std::vector<double> y0_, y_, y_ida_;
