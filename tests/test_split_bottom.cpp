@@ -135,31 +135,51 @@ TEST(SplitBottom, GridConvergenceOfProbesAndTorque) {
       << off.summary["torque_extrapolation"].dump();
 }
 
-// Torque convergence with split_width = d. With the C1 profile (geometry.split_profile =
-// "smooth") and cells clustered at the split (r_beta = 6) and the bottom (z_beta = 3) the torque
-// converges faster than first order (measured 1.55). The linear fall of docs/model.md has kinks at
-// R_S +- w/2 where the wall stress is log-singular; its torque changes by 5e-4 and 1e-4
-// (relative) on these grids but not monotonically, so no order is asserted for it (printed).
-TEST(SplitBottom, TorqueConvergesWithSmoothSplitOfWidthD) {
-  auto torques = [&](const char* profile) {
-    std::vector<double> t;
-    for (int k = 0; k < 3; ++k) {
-      const RunResult r = run({"geometry.H=0.031", fmt::format("geometry.split_profile=\"{}\"", profile), "grid.r_beta=6",
-                               "grid.z_beta=3", fmt::format("grid.nr={}", 60 << k), fmt::format("grid.nz={}", 30 << k),
-                               "solver.ftol=1e-12"});
-      EXPECT_TRUE(r.converged);
-      t.push_back(r.summary["torque_drive_Nm"].get<double>());
-    }
-    return t;
-  };
-  const auto ts = torques("smooth");
-  const double ps = std::log2(std::abs(ts[0] - ts[1]) / std::abs(ts[1] - ts[2]));
-  fmt::print("  torque, smooth split: {:.7e} {:.7e} {:.7e}  observed order {:.2f}\n", ts[0], ts[1], ts[2], ps);
-  EXPECT_GT(ps, 1.0);
-  const auto tl = torques("linear");
-  const double pl = std::log2(std::abs(tl[0] - tl[1]) / std::abs(tl[1] - tl[2]));
-  fmt::print("  torque, linear split: {:.7e} {:.7e} {:.7e}  changes {:.1e}, {:.1e} (relative; order {:.2f})\n", tl[0], tl[1], tl[2],
-             (tl[1] - tl[0]) / tl[2], (tl[2] - tl[1]) / tl[2], pl);
+// Torque convergence with the C1 split profile of width d (H = 31 mm, default clustering). The
+// profile's second derivative jumps at the ends of the fall, so the wall stress goes as x ln|x| there
+// and the torque's error expansion is a h^2 ln h + b h^2: the order a power fit shows drifts upwards
+// with the grid (measured 1.20, 1.37, 1.56, 1.67 at 80 x 40 ... 640 x 320), and an extrapolation with
+// it is off by 1.2e-3 at 160 x 80, while the h^2 ln h extrapolation that the summary reports agrees
+// between 160 x 80 and 320 x 160 to 4.4e-6 (and 640 x 320 to 2.4e-6 more).
+TEST(SplitBottom, SmoothSplitTorqueFollowsItsH2LogHExpansion) {
+  std::vector<RunResult> runs;
+  for (int n : {160, 320}) {
+    runs.push_back(run({"geometry.H=0.031", "geometry.split_profile=\"smooth\"", fmt::format("grid.nr={}", n),
+                        fmt::format("grid.nz={}", n / 2), "solver.ftol=1e-12"}));
+    ASSERT_TRUE(runs.back().converged);
+  }
+  const auto& e0 = runs[0].summary["torque_extrapolation"];
+  const auto& e1 = runs[1].summary["torque_extrapolation"];
+  ASSERT_TRUE(e0["torque_drive_Nm"].is_number() && e1["torque_drive_Nm"].is_number()) << e0.dump() << e1.dump();
+  const auto t = e1["torques_Nm"].get<std::vector<double>>();  // 320 x 160, 160 x 80, 80 x 40
+  ASSERT_EQ(t.size(), 3u);
+  // the levels are the grids' own solutions: the 160 x 80 level is the 160 x 80 run
+  EXPECT_NEAR(t[1], runs[0].summary["torque_drive_Nm"].get<double>(), 1e-9 * t[1]);
+  const double d0 = t[0] - t[1], d1 = t[1] - t[2];
+  const double t_star = e1["torque_drive_Nm"].get<double>();
+  EXPECT_NEAR(t_star, t[0] + (7.0 * d0 - d1) / 9.0, 1e-12 * t[0]);
+  const double t_coarse = e0["torque_drive_Nm"].get<double>();
+  const double p0 = e0["observed_order"].get<double>(), p1 = e1["observed_order"].get<double>();
+  const auto t0 = e0["torques_Nm"].get<std::vector<double>>();
+  const double t_power = t0[0] + (t0[0] - t0[1]) / (std::pow(2.0, p0) - 1.0);  // what a fitted power gives
+  fmt::print("  torque (smooth split): {:.8e} {:.8e} {:.8e}; observed order {:.2f} then {:.2f}\n"
+             "  extrapolated (h^2 ln h) from 160 x 80: {:.8e}, from 320 x 160: {:.8e} ({:.1e} apart); with the "
+             "fitted power from 160 x 80: {:.8e} ({:.1e} off)\n",
+             t[2], t[1], t[0], p0, p1, t_coarse, t_star, std::abs(t_coarse / t_star - 1.0), t_power,
+             std::abs(t_power / t_star - 1.0));
+  EXPECT_LT(std::abs(t_coarse / t_star - 1.0), 2e-5);  // measured 4.4e-6
+  EXPECT_GT(std::abs(t_power / t_star - 1.0), 3e-4);   // measured 1.2e-3: the power is not the expansion
+  EXPECT_GT(p1, p0);                                   // the fitted order drifts
+  EXPECT_LT(std::abs(t_star - t[0]), std::abs(t[0] - t[1]));
+}
+
+// The sharp split's torque grows like ln(1/h): no extrapolation, and the summary says why.
+TEST(SplitBottom, SharpSplitHasNoTorqueExtrapolation) {
+  const RunResult r = run({"geometry.H=0.031", "geometry.split_width=0", "grid.nr=80", "grid.nz=40"});
+  ASSERT_TRUE(r.converged);
+  const auto& e = r.summary["torque_extrapolation"];
+  EXPECT_FALSE(e.contains("torque_drive_Nm")) << e.dump();
+  EXPECT_NE(e["reason"].get<std::string>().find("sharp split"), std::string::npos) << e.dump();
 }
 
 // With the smooth (C1) fall of the bottom speed over a resolved width the torque converges at

@@ -214,14 +214,21 @@ std::vector<double> SplitBottom::probe_values(const AntiPlaneModel& m, const std
   return out;
 }
 
-// The driving torque extrapolated from the grid and its two coarser sequencing levels with the
-// order they show: T* = T0 + (T0 - T1) / (2^p - 1), p = log2((T2 - T1) / (T1 - T0)). The torque
-// converges at an order below 2 (about 1.45 with the linear split; docs/model.md), so the probes'
-// order-2 Richardson value would be wrong for it. Only where the three grids halve exactly and
-// share one map (multiples of 20 x 10: the grid a multiple of 80 x 40), and the changes shrink
-// with one sign; otherwise only the reason (no value).
+// The driving torque extrapolated from the grid (h) and its two coarser sequencing levels (2h, 4h)
+// with the error expansion the split profile's regularity gives (docs/model.md section 7):
+// - smooth (C1, S'' jumps at the ends of the fall): T = T* + a h^2 ln h + b h^2, solved exactly from
+//   the three torques: T* = T0 + (7 (T0 - T1) - (T1 - T2)) / 9 (with a = 0 it is the order-2 Richardson
+//   value T0 + (T0 - T1)/3). A fitted power drifts here (1.2 to 1.56 over 160 x 80 ... 480 x 240),
+//   the h^2 ln h fit of four grid triples agrees to 4e-6.
+// - linear (kinks): T* = T0 + (T0 - T1) / (2^p - 1), p = log2((T1 - T2) / (T0 - T1)), the order the
+//   three grids show (about 1.45, steady over 40 x 20 ... 640 x 320).
+// Only where the three grids halve exactly and share one map (multiples of 20 x 10: the grid a
+// multiple of 80 x 40), and the changes shrink with one sign; never for the sharp split, whose
+// torque grows like ln(1/h); otherwise only the reason (no value).
 nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double t0, const ReportContext& ctx) const {
   const auto reason = [](const std::string& why) { return nlohmann::json{{"reason", why}}; };
+  if (c_.geometry.split_width <= 0.0)
+    return reason("the sharp split (geometry.split_width = 0): the torque grows like ln(1/h) and has no grid limit");
   if (!ctx.levels || ctx.levels->size() < 2) return reason("fewer than two coarser sequencing levels");
   const AntiPlaneModel& m1 = *ctx.levels->back().model;
   const AntiPlaneModel& m2 = *(*ctx.levels)[ctx.levels->size() - 2].model;
@@ -237,9 +244,11 @@ nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double
   const double t2 = diagnose(m2, (*ctx.levels)[ctx.levels->size() - 2].y.data(), false).torque_drive;
   const double d0 = t0 - t1, d1 = t1 - t2;
   if (!(d0 * d1 > 0.0 && std::abs(d0) < std::abs(d1))) return reason("the changes do not shrink with one sign");
-  const double p = std::log2(d1 / d0);
-  const double t_star = t0 + d0 / (std::pow(2.0, p) - 1.0);
+  const double p = std::log2(d1 / d0);  // the order the three grids show (both profiles: reported)
+  const bool smooth = c_.geometry.split_profile == SplitProfile::smooth;
+  const double t_star = smooth ? t0 + (7.0 * d0 - d1) / 9.0 : t0 + d0 / (std::pow(2.0, p) - 1.0);
   return {{"torque_drive_Nm", t_star},
+          {"expansion", smooth ? "T* + a h^2 ln h + b h^2" : "T* + a h^p, p observed"},
           {"observed_order", p},
           {"relative_change", std::abs(t_star - t0) / std::abs(t0)},
           {"grids", {g0.name(), g1.name(), g2.name()}},

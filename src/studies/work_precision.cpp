@@ -346,7 +346,7 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
   std::string grids;
   for (const auto& g : plan.reference) grids += g.name() + " ";
   const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + grids +
-                                   std::to_string(s.size()) + "steady-v1");
+                                   std::to_string(s.size()) + "steady-v2");
   nlohmann::json ref = load_json(path);
   if (ref.value("key", "") == key) {
     std::cout << fmt::format("  reference: cached {} ({})\n", path.string(), ref.value("created", ""));
@@ -355,6 +355,7 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
   std::cout << fmt::format("  reference: computing on {}(once; cached in {})\n", grids, path.string());
   std::vector<std::vector<double>> W, G;
   std::vector<double> Q, N;
+  double q_extrapolated = NAN;  // the finest grid's own extrapolation of the scalar, where the scene gives one
   for (const auto& g : plan.reference) {
     const std::string ftol = st.two_d ? "solver.ftol=1e-11" : "solver.ftol=1e-12";
     const Solution sol = timed_run(st, concat(concat(k_steady, g.sets()), {ftol}), 1);
@@ -365,13 +366,18 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
     G.push_back(gg);
     Q.push_back(sol.scalar);
     N.push_back(g.n);
+    const auto& ex = sol.out.summary.value("torque_extrapolation", nlohmann::json::object());
+    q_extrapolated = st.scalar == "torque_drive_Nm" && ex.contains("torque_drive_Nm") ? ex["torque_drive_Nm"].get<double>() : NAN;
   }
   std::vector<double> wr(s.size()), gr(s.size());
   for (std::size_t k = 0; k < s.size(); ++k) {
     wr[k] = richardson(N[1], N[2], W[1][k], W[2][k]);
     gr[k] = richardson(N[1], N[2], G[1][k], G[2][k]);
   }
-  const double qr = richardson(N[1], N[2], Q[1], Q[2]);
+  // the split-bottom torque converges below order 2 (docs/model.md section 7): its reference is the
+  // finest grid's torque_extrapolation (the expansion of its split profile), not the order-2 value
+  const bool q_ex = std::isfinite(q_extrapolated);
+  const double qr = q_ex ? q_extrapolated : richardson(N[1], N[2], Q[1], Q[2]);
   const double gmax = max_abs(gr);
   ref = {{"key", key},
          {"case", st.path},
@@ -383,6 +389,7 @@ nlohmann::json WorkPrecision::continuum_reference(const Study& st, const Plan& p
          {"scalar", st.scalar},
          {"scalar_values", Q},
          {"scalar_reference", qr},
+         {"scalar_reference_method", q_ex ? "the finest grid's torque_extrapolation" : "Richardson (order 2)"},
          {"scalar_observed_order", observed_order(N[0], N[1], N[2], Q[0], Q[1], Q[2])},
          // the change the extrapolation makes: a measure of the reference's own uncertainty
          {"uncertainty_w", max_abs_diff(wr, W[2])},
@@ -465,7 +472,7 @@ void WorkPrecision::probe_study(const Study& st, const Plan& plan) {
   const Grid& gc = plan.probe_reference[0];
   const Grid& gf = plan.probe_reference[1];
   const std::string key = hash_key(st.text + ngf::version + std::to_string(ngf::results_revision) + gc.name() +
-                                   gf.name() + "probes-v2");
+                                   gf.name() + "probes-v3");
   nlohmann::json ref = load_json(path);
   if (ref.value("key", "") != key) {
     std::cout << fmt::format("  probe reference: computing on {} and {} (once; cached in {})\n", gc.name(), gf.name(),
