@@ -319,7 +319,7 @@ def plot_probes(all_rows, rows, xlabel, out, notdrawn):
         draw_series(ax, points(crows, "err_torque", notdrawn), colours[2], "o", "torque: grid value",
                     lambda r: r["grid"])
         draw_series(ax, points(crows, "err_torque_extrapolated", notdrawn), colours[3], "s",
-                    "torque: extrapolated with its observed order")
+                    "torque: extrapolated (torque_extrapolation)")
         if on_time:
             ax.plot([2.0], [1e-4], marker="*", color="red", ms=9, ls="none", label="issue 11 targets")
         ax.set_xlabel(xlabel)

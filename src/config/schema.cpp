@@ -202,7 +202,8 @@ std::vector<Entry> make_schema() {
        number_or_auto(FIELD(geometry.split_width))},
       {"geometry.split_profile", Type::string, std::string("linear"), "",
        "shape of the fall of the bottom speed over the split: linear (docs/model.md) or smooth (3s^2 - 2s^3, C1: "
-       "no kinks, so the wall stress stays bounded and the torque converges regularly: observed order 1.55 at w = d with r_beta = 6, z_beta = 3)", sbsc,
+       "no kinks, so the wall stress stays bounded; the torque's error goes as h^2 ln h + h^2, the expansion "
+       "torque_extrapolation uses)", sbsc,
        {"linear", "smooth"}, {}, choice(FIELD(geometry.split_profile), split_profile_names())},
       {"drive.omega0", Type::number, 0.02, "rad/s", "angular speed of the disk and shaft", sbsc, {}, {}, number(FIELD(drive.omega0))},
       {"geometry.theta_deg", Type::number, 11.0, "deg", "inclination of the base", chute, {}, {}, number(FIELD(geometry.theta_deg))},
