@@ -71,6 +71,7 @@ add_library(ngf_core STATIC
   src/sim/result_files.cpp
   src/studies/check.cpp
   src/studies/series.cpp
+  src/studies/onset.cpp
   src/studies/bench.cpp
   src/studies/work_precision.cpp
 )

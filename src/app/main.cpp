@@ -1,4 +1,4 @@
-// The `ngf` command line: run a case, check it, describe it, benchmark. Exit codes: 0 ok,
+// The `ngf` command line: run a case, check it, find its onset of flow, describe it, benchmark. Exit codes: 0 ok,
 // 1 a check failed, 2 bad input, 3 solver failure or a result that fails verification, 4 internal.
 #include <CLI/CLI.hpp>
 #include <cstdlib>
@@ -15,6 +15,7 @@
 #include "ngf/sim/simulation.hpp"
 #include "ngf/studies/bench.hpp"
 #include "ngf/studies/check.hpp"
+#include "ngf/studies/onset.hpp"
 #include "ngf/studies/series.hpp"
 #include "ngf/version.hpp"
 
@@ -80,6 +81,23 @@ int cmd_check(const Options& o, Target& t) {
   std::cout << (drawn ? fmt::format("  figure: {}/check.png\n", t.dir)
                       : fmt::format("  figure: not drawn here; run scripts/plot_check.py {}/check_fields.h5\n", t.dir));
   return rep.passed ? 0 : ngf::exit_check_failed;
+}
+
+int cmd_onset(const Options& o, Target& t) {
+  const ngf::CaseConfig c = load(o);
+  t.name = c.name;
+  t.dir = !o.out_dir.empty() ? o.out_dir : "out/" + c.name + "/onset";
+  t.out = std::make_unique<ngf::ResultDirectory>(t.dir, t.name);
+  const std::string stage = t.out->staging();
+  const ngf::OnsetReport rep = ngf::run_onset_and_write(c, stage);
+  // the mode and stress ratio, drawn by scripts/plot_onset.py with Debian's python3 when present
+  const bool drawn = draw("plot_onset.py", "'" + stage + "/onset.h5' -o '" + stage + "/onset.png'");
+  t.out->commit();
+  std::cout << rep.text;
+  std::cout << fmt::format("  report: {}/onset.json, mode: {}/onset.h5\n", t.dir, t.dir);
+  std::cout << (drawn ? fmt::format("  figure: {}/onset.png\n", t.dir)
+                      : fmt::format("  figure: not drawn here; run scripts/plot_onset.py {}/onset.h5\n", t.dir));
+  return 0;
 }
 
 int cmd_bench(Options o) {
@@ -208,6 +226,10 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "steady limit (IDA) vs direct steady solve (KINSOL) vs the reduced xi(mu) form");
   add_case_options(check, o);
   check->add_option("--out", o.out_dir, "output directory (default: out/<case name>/check)");
+  auto* onset = app.add_subcommand("onset", "onset of flow: leading growth rate of g = 0 and its mode, and the critical "
+                                             "value of the scene's load (or onset.parameter) by root finding");
+  add_case_options(onset, o);
+  onset->add_option("--out", o.out_dir, "output directory (default: out/<case name>/onset)");
   auto* desc = app.add_subcommand("describe", "print the resolved case, grid and derived scales (no solve)");
   add_case_options(desc, o);
   desc->add_flag("--template", o.template_only, "print the case as a documented template (\"auto\" keys unresolved)");
@@ -234,6 +256,7 @@ int main(int argc, char** argv) {
   try {
     if (*desc) return cmd_describe(o);
     if (*check) return cmd_check(o, t);
+    if (*onset) return cmd_onset(o, t);
     if (*bench) return cmd_bench(o);
     return cmd_run(o, t);
   } catch (...) {

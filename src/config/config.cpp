@@ -469,6 +469,17 @@ CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& o
   return out;
 }
 
+double numeric_value(const CaseConfig& c, const std::string& key, const std::string& what) {
+  const config_detail::Entry* k = config_detail::find_entry(key);
+  if (!k) throw InputError(fmt::format("{} = \"{}\": unknown key", what, key));
+  if (!config_detail::applies(*k, c.scene))
+    throw InputError(fmt::format("{} = \"{}\": the key is not used by scene '{}'", what, key, to_string(c.scene)));
+  const config_detail::Value v = k->bind.get(c);
+  if (const double* d = std::get_if<double>(&v)) return *d;
+  if (const long* l = std::get_if<long>(&v)) return static_cast<double>(*l);
+  throw InputError(fmt::format("{} = \"{}\": the key is not a number", what, key));
+}
+
 namespace {
 
 // A value as it appears in a member's name: "-" and "+" spelled m and p (1e-05 -> 1em05).

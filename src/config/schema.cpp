@@ -326,6 +326,15 @@ std::vector<Entry> make_schema() {
       {"series.values", Type::list, std::vector<double>{}, "",
        "values of series.key, one run each (in parallel on the available cores), in the key's unit", {}, {}, {},
        list(FIELD(series.values))},
+      {"onset.parameter", Type::string, std::string(""), "",
+       "ngf onset: the case key whose critical value is found by root finding on the leading growth rate of g = 0 "
+       "(any numeric key, e.g. material.mu_s or pressure.P_top); empty: the scene's load (chute geometry.H, "
+       "planar shear drive.wall_stress, annulus drive.inner_torque)", {}, {}, {}, text(FIELD(onset.parameter))},
+      {"onset.bracket", Type::list, std::vector<double>{}, "",
+       "ngf onset: [lo, hi], values of onset.parameter on either side of the onset; empty: searched from the case's "
+       "value by factors of 2", {}, {}, {}, list(FIELD(onset.bracket))},
+      {"onset.rtol", Type::number, 1e-10, "", "ngf onset: relative tolerance of the critical value", {}, {}, {},
+       number(FIELD(onset.rtol))},
       {"limits.max_cells", Type::integer, 1000000L, "",
        "largest grid a case may ask for: grid.n (1D) or grid.nr x grid.nz (split_bottom, about 5 kB of memory per cell); "
        "raise it on purpose, up to 1e8", {}, {}, {}, integer(FIELD(limits.max_cells))},

@@ -373,6 +373,26 @@ void check_series(const CaseConfig& c) {
   (void)series_members(c);  // each member validated as a case of its own
 }
 
+// ngf onset: a numeric key the scene uses, a bracket of two increasing finite values, a tolerance.
+void check_onset(const CaseConfig& c) {
+  const auto& o = c.onset;
+  if (!o.parameter.empty()) {
+    const Entry* k = find_entry(o.parameter);
+    require(k != nullptr, fmt::format("onset.parameter = \"{}\": unknown key", o.parameter));
+    require(o.parameter.rfind("series.", 0) != 0 && o.parameter.rfind("case.", 0) != 0 &&
+                o.parameter.rfind("limits.", 0) != 0 && o.parameter.rfind("onset.", 0) != 0,
+            fmt::format("onset.parameter = \"{}\": cannot be a case.*, series.*, limits.* or onset.* key", o.parameter));
+    require(applies(*k, c.scene),
+            fmt::format("onset.parameter = \"{}\": the key is not used by scene '{}'", o.parameter, to_string(c.scene)));
+    require(is_numeric(k->type), fmt::format("onset.parameter = \"{}\": the key is not a number", o.parameter));
+  }
+  require(o.bracket.empty() || (o.bracket.size() == 2 && std::isfinite(o.bracket[0]) && std::isfinite(o.bracket[1]) &&
+                                o.bracket[0] < o.bracket[1]),
+          "onset.bracket: give two finite values [lo, hi] with lo < hi, or none");
+  require(std::isfinite(o.rtol) && o.rtol >= 1e-14 && o.rtol <= 1e-2,
+          fmt::format("onset.rtol = {}: must lie in [1e-14, 1e-2]", o.rtol));
+}
+
 }  // namespace
 
 void resolve_auto(CaseConfig& c) {
@@ -425,6 +445,7 @@ void validate(const CaseConfig& c) {
   check_output_dir(c);
   check_check(c);
   check_series(c);
+  check_onset(c);
 }
 
 }  // namespace ngf::config_detail

@@ -29,7 +29,8 @@ std::string os_reason(int err) { return std::strerror(err); }
 // The files ngf writes into a result directory (besides <case>.h5/.xdmf/.resolved.toml).
 const std::set<std::string>& fixed_output_names() {
   static const std::set<std::string> names{"summary.json", "error.json",     "series.csv", "series.json",
-                                           "check.json",   "check_fields.h5", "check.txt",  "check.png"};
+                                           "check.json",   "check_fields.h5", "check.txt",  "check.png",
+                                           "onset.json",   "onset.h5",        "onset.png"};
   return names;
 }
 

@@ -27,6 +27,8 @@ class Annular final : public detail::ColumnScene {
                              [](CaseConfig& c, double k) { c.drive.inner_torque *= k; });
   }
 
+  std::string onset_parameter() const override { return c_.drive.kind == DriveKind::torque ? "drive.inner_torque" : ""; }
+
   static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::axisymmetric;

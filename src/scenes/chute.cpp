@@ -29,6 +29,24 @@ class Chute final : public detail::ColumnScene {
     return 0.5 * std::numbers::pi * m.A * m.d / std::sqrt(tan_theta() - m.mu_s);
   }
 
+  std::string onset_parameter() const override { return "geometry.H"; }
+  // H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s), and the critical tilt and mu_s of the layer,
+  // tan(theta_c) = mu_s + (pi A d / (2 H))^2, where the formula holds (P_top = 0, g = 0 at the base).
+  std::optional<double> onset_closed_form(const std::string& parameter) const override {
+    if (!h_stop_applies()) return std::nullopt;
+    const Material& m = c_.material;
+    if (parameter == "geometry.H") return tan_theta() > m.mu_s ? std::optional<double>(h_stop()) : std::nullopt;
+    if (parameter == "geometry.theta_deg") {
+      const double k = 0.5 * std::numbers::pi * m.A * m.d / c_.geometry.H;
+      return std::atan(m.mu_s + k * k) * 180.0 / std::numbers::pi;
+    }
+    if (parameter == "material.mu_s") {
+      const double k = 0.5 * std::numbers::pi * m.A * m.d / c_.geometry.H;
+      return tan_theta() - k * k;
+    }
+    return std::nullopt;
+  }
+
   // tan(theta) <= mu_s, or H below the discrete onset of this grid (against the continuous H_stop
   // where its formula holds).
   std::string onset_reason(const SceneGrid& /*sg*/) const override {

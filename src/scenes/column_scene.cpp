@@ -157,6 +157,36 @@ double ColumnScene::onset_lambda(const GridSize& g) const {
   return std::abs(om.lambda) <= om.lambda_error ? 0.0 : om.lambda;
 }
 
+OnsetAnalysis ColumnScene::onset_analysis(const GridSize& g) const {
+  OnsetAnalysis a;
+  const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
+  if (moving(layout_.w_lo) || moving(layout_.w_hi)) {
+    a.why_not = fmt::format("a wall moves at a prescribed speed, so the layer flows at any speed: the onset of flow is "
+                            "defined where the case fixes the stress ratio ({})",
+                            c_.scene == SceneKind::annular      ? "drive.kind = \"torque\" with drive.inner_torque"
+                            : c_.scene == SceneKind::planar_shear ? "drive.kind = \"stress\" with drive.wall_stress"
+                                                                  : "no moving wall");
+    return a;
+  }
+  if (!stress_fixed()) {
+    a.why_not = "the fluidity prescribed at a wall (g > 0) rules g = 0 out as a steady state: there is no onset of flow";
+    return a;
+  }
+  const SceneGrid sg = specify(g, Form::dynamic);
+  const AntiPlaneModel model(sg.spec);
+  LocalSolution loc = local_solution(sg.spec);
+  const OnsetMode om = leading_mode(model, loc.mu);
+  a.defined = true;
+  a.lambda = om.lambda;
+  a.lambda_error = om.lambda_error;
+  a.coordinate = layout_.coordinate;
+  a.x = model.x_axis().centres();
+  a.mu = std::move(loc.mu);
+  a.mode = om.mode;
+  a.log_mode = om.log_mode;
+  return a;
+}
+
 bool ColumnScene::stress_fixed() const {
   const auto moving = [](const VelocityBC& b) { return b.kind == VelocityBC::velocity && b.value != 0.0; };
   const auto g0_steady = [](const FluidityBC& b) { return b.kind == FluidityBC::zero_flux || b.value == 0.0; };

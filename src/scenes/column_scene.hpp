@@ -46,6 +46,7 @@ class ColumnScene : public Scene {
               nlohmann::json& summary, ResultData& data) const override;
   std::string no_flow_advice(const std::string& fallback) const override;
   std::string describe() const override;
+  OnsetAnalysis onset_analysis(const GridSize& g) const override;
 
  protected:
   ColumnScene(CaseConfig c, ColumnLayout layout);

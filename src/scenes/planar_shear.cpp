@@ -24,6 +24,16 @@ class PlanarShear final : public detail::ColumnScene {
                              [](CaseConfig& c, double k) { c.drive.wall_stress *= k; });
   }
 
+  std::string onset_parameter() const override { return c_.drive.kind == DriveKind::stress ? "drive.wall_stress" : ""; }
+  // Without gravity and with zero fluidity flux at both walls mu = |wall_stress| / P_top is uniform
+  // and the leading mode is uniform too (lambda = mu - mu_s, exactly on any grid): onset at mu_s P_top.
+  std::optional<double> onset_closed_form(const std::string& parameter) const override {
+    if (parameter != "drive.wall_stress" || c_.drive.kind != DriveKind::stress || c_.pressure.gravity ||
+        layout().g_lo.kind != FluidityBC::zero_flux || layout().g_hi.kind != FluidityBC::zero_flux)
+      return std::nullopt;
+    return std::copysign(c_.material.mu_s * c_.pressure.P_top, c_.drive.wall_stress);
+  }
+
   static detail::ColumnLayout make_layout(const CaseConfig& c) {
     detail::ColumnLayout l;
     l.geometry = Geometry::planar;

@@ -35,4 +35,13 @@ bool Scene::uniform_start() const {
 
 std::string Scene::uniform_desc(double g) { return fmt::format("uniform g = {:.3g} 1/s", g); }
 
+OnsetAnalysis Scene::onset_analysis(const GridSize& /*g*/) const {
+  OnsetAnalysis a;
+  a.why_not = fmt::format("the {} scene is driven at a prescribed speed, so it flows at any drive: the onset of flow "
+                          "is defined where the case fixes the stress ratio (the chute, and planar shear or the "
+                          "annulus driven by drive.wall_stress or drive.inner_torque)",
+                          to_string(c_.scene));
+  return a;
+}
+
 }  // namespace ngf

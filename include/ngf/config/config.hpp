@@ -121,6 +121,13 @@ struct CaseConfig {
     std::vector<double> values;
   } series;
 
+  // `ngf onset`: the load parameter whose critical value is found (docs/model.md section 6).
+  struct Onset {
+    std::string parameter;           // a numeric case key; "" = the scene's load (chute geometry.H, ...)
+    std::vector<double> bracket;     // [lo, hi] enclosing the onset; empty = searched from the case's value
+    double rtol = 1e-10;             // relative tolerance of the critical value
+  } onset;
+
   // What a case may ask for, checked at load before any work; raised on purpose by the case.
   struct Limits {
     long max_cells = 1000000;        // 1D grid.n, split_bottom grid.nr x grid.nz
@@ -159,6 +166,11 @@ CaseConfig builtin_case(const std::vector<std::string>& overrides = {});
 // A copy with more overrides applied and everything validated again ("auto" keys resolved
 // again from the new values). How studies derive their cases.
 CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& overrides);
+
+// The value of a numeric key of the case (number, integer, or a resolved "auto"), for studies that
+// vary a key. Throws InputError naming the key when it is unknown, not numeric, or not used by the
+// case's scene; `what` names the option that gave the key ("onset.parameter").
+double numeric_value(const CaseConfig& c, const std::string& key, const std::string& what);
 
 // The members of a series: `base` without its series, each with series.key set to one of the
 // values and named <base>_<key><value>, validated as cases of their own. O(N) in the number of

@@ -43,6 +43,20 @@ struct SceneGrid {
   bool estimate_is_mode = false;   // y_estimate is the leading mode of g = 0 at its one-mode amplitude
 };
 
+// The linear stability of the no-flow state g = 0 on one grid (docs/model.md section 6): where
+// the case fixes the stress ratio, the leading eigenvalue of the fluidity equation linearised
+// about g = 0, t0 dg/dt = A^2 d^2 lap(g) + (mu - mu_s) g, and its mode.
+struct OnsetAnalysis {
+  bool defined = false;              // the case fixes the stress ratio (else why_not says why not)
+  std::string why_not;
+  double lambda = NAN;               // leading eigenvalue (units of 1/t0): g = 0 is unstable iff > lambda_error
+  double lambda_error = 0.0;         // its round-off bound
+  std::string coordinate;            // "y" or "r"
+  std::vector<double> x;             // cell centres (m)
+  std::vector<double> mu;            // the stress ratio that the drive fixes, per cell
+  std::vector<double> mode, log_mode;  // the eigenfunction (max 1) and its log (finite where it underflows)
+};
+
 // A named scalar of a state, with its unit (a time-series entry of a transient).
 struct NamedScalar {
   std::string name, unit;
@@ -107,6 +121,15 @@ class Scene {
   virtual std::string no_flow_advice(const std::string& fallback) const { return fallback; }
   // Lines for `ngf describe` (grid, pressure range, scales; a chute's H_stop).
   virtual std::string describe() const = 0;
+  // The linear stability of g = 0 on grid g (not defined unless the case fixes the stress ratio:
+  // a velocity-driven scene flows at any drive).
+  virtual OnsetAnalysis onset_analysis(const GridSize& g) const;
+  // The case key that is the scene's load for `ngf onset` (chute geometry.H, a stress- or
+  // torque-driven wall's drive.wall_stress / drive.inner_torque); "" where onset is not defined.
+  virtual std::string onset_parameter() const { return ""; }
+  // The critical value of `parameter` in closed form, where the scene has one (a chute's H_stop
+  // and critical tilt, the wall stress mu_s P of uniform planar shear); nullopt otherwise.
+  virtual std::optional<double> onset_closed_form(const std::string& /*parameter*/) const { return std::nullopt; }
 
  protected:
   explicit Scene(CaseConfig c) : c_(std::move(c)) {}
