@@ -48,6 +48,7 @@ add_test(NAME output_transaction COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/te
 set_tests_properties(output_transaction PROPERTIES LABELS stress TIMEOUT 300)
 ngf_test(test_onset validation)
 ngf_test(test_onset_study validation)
+ngf_test(test_pressure_floor validation)
 add_test(NAME fuzz_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/fuzz.py --runs 150 --seed 1 --ngf $<TARGET_FILE:ngf> --out ${CMAKE_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_smoke PROPERTIES LABELS stress TIMEOUT 300)
 # the smoke set of the issue-10 stress points (scripts/stress.py part 3)

@@ -88,7 +88,11 @@ INSTANTIATE_TEST_SUITE_P(
         JacCase{"chute", "[case]\nscene='chute'\n[grid]\nn=7\n"},
         JacCase{"planar_reduced", "[case]\nscene='planar_shear'\nform='reduced'\n[grid]\nn=7\n"},
         JacCase{"annular_reduced", "[case]\nscene='annular'\nform='reduced'\n[grid]\nn=9\n"},
-        JacCase{"chute_reduced_alpha1", "[case]\nscene='chute'\nform='reduced'\n[material]\nalpha=1.0\n[grid]\nn=6\n"}),
+        JacCase{"chute_reduced_alpha1", "[case]\nscene='chute'\nform='reduced'\n[material]\nalpha=1.0\n[grid]\nn=6\n"},
+        // the full pressure floor in a shipped scene (chute: P_min covers the top half grain)
+        JacCase{"chute_full_floor", "[case]\nscene='chute'\n[pressure]\nfloor='full'\n[grid]\nn=7\ncluster='high'\nbeta=2\n"},
+        JacCase{"planar_gravity_full_floor_reduced",
+                "[case]\nscene='planar_shear'\nform='reduced'\n[pressure]\ngravity=true\nP_top=0.001\nfloor='full'\n[grid]\nn=7\ncluster='high'\nbeta=2\n"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 // Boundary conditions and terms that no shipped scene combines, on specs built directly:
@@ -99,7 +103,7 @@ namespace {
 
 std::unique_ptr<AntiPlaneModel> direct_model(Geometry geo, VelocityBC lo, VelocityBC hi, FluidityBC glo, FluidityBC ghi,
                                              Form form, bool floor_active, bool sources, double P_top,
-                                             std::vector<double>& y) {
+                                             std::vector<double>& y, bool full_floor = false) {
   ModelSpec s;
   s.geometry = geo;
   s.form = form;
@@ -108,6 +112,7 @@ std::unique_ptr<AntiPlaneModel> direct_model(Geometry geo, VelocityBC lo, Veloci
   const Axis ax(s.x_axis);
   for (int i = 0; i < n; ++i) s.P.push_back(P_top + 400.0 * (ax.hi() - ax.centres()[i]));
   s.P_min = floor_active ? 25.0 : 0.0;  // above P in the top cells when active
+  s.floor_everywhere = full_floor;      // pressure.floor = "full": also in P/g and tau/P
   if (sources) {
     for (int i = 0; i < n; ++i) {
       s.body_force.push_back(3.0 + std::sin(i));
@@ -154,10 +159,13 @@ TEST(JacobianDirect, BoundaryConditionsAndTermsNotInShippedScenes) {
        false, 0.0},
   };
   for (const C& c : cases) {
-    SCOPED_TRACE(c.name);
-    std::vector<double> y;
-    const auto m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, c.P_top, y);
-    for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(*m, y, cj), 1e-4) << c.name << " cj = " << cj;
+    for (bool full : {false, true}) {
+      if (full && !c.floor) continue;  // the floor reading matters only where the floor is active
+      SCOPED_TRACE(std::string(c.name) + (full ? " (pressure.floor = full)" : ""));
+      std::vector<double> y;
+      const auto m = direct_model(c.geo, c.lo, c.hi, c.glo, c.ghi, c.form, c.floor, c.sources, c.P_top, y, full);
+      for (double cj : {0.0, 2.5}) EXPECT_LT(jacobian_error(*m, y, cj), 1e-4) << c.name << " cj = " << cj;
+    }
   }
 }
 
@@ -174,6 +182,7 @@ struct JacCase2D {
   Geometry geometry = Geometry::axisymmetric;
   Form form = Form::dynamic;
   bool floor = false;    // P_min above P in the top cells
+  bool full_floor = false;  // pressure.floor = "full" (P_min also in P/g and tau/P)
   bool sources = false;  // body_force and g_source
   bool expect_crossing = false;  // mu on both sides of mu_s at the test state (asserted)
   std::function<void(ModelSpec&)> bcs;  // boundary conditions on top of the defaults
@@ -196,6 +205,7 @@ ModelSpec jac_spec(const JacCase2D& jc) {
       s.P.push_back(4.0 + 30.0 * (1.0 - ty) + 5.0 * sx);
     }
   s.P_min = jc.floor ? 12.0 : 0.0;
+  s.floor_everywhere = jc.full_floor;
   if (jc.sources) {
     for (int c = 0; c < nx * ny; ++c) {
       s.body_force.push_back((axi ? 2e-3 : 3.0) * (1.0 + 0.5 * std::sin(c)));
@@ -333,6 +343,15 @@ std::vector<JacCase2D> jac_cases() {
     };
     v.push_back(c);
   }
+  // every case with an active floor again with the full floor reading
+  const std::size_t n = v.size();
+  for (std::size_t k = 0; k < n; ++k)
+    if (v[k].floor) {
+      JacCase2D c = v[k];
+      c.name += "_full_floor";
+      c.full_floor = true;
+      v.push_back(c);
+    }
   return v;
 }
 

@@ -49,6 +49,10 @@ const Names<SplitProfile>& split_profile_names() {
   static const Names<SplitProfile> n{{SplitProfile::linear, "linear"}, {SplitProfile::smooth, "smooth"}};
   return n;
 }
+const Names<PressureFloor>& pressure_floor_names() {
+  static const Names<PressureFloor> n{{PressureFloor::inertial, "inertial"}, {PressureFloor::full, "full"}};
+  return n;
+}
 const Names<FluidityBCKind>& fluidity_bc_names() {
   static const Names<FluidityBCKind> n{{FluidityBCKind::zero_flux, "zero_flux"}, {FluidityBCKind::value, "value"}};
   return n;
@@ -226,9 +230,13 @@ std::vector<Entry> make_schema() {
       {"pressure.gravity", Type::boolean, false, "", "add the weight of the layer to P (planar_shear; depth measured from the top wall)",
        planar, {}, {}, boolean(FIELD(pressure.gravity))},
       {"pressure.P_min", Type::number_or_auto, autov, "Pa",
-       "pressure floor in the inertial number I (and so in g_loc); the stress ratio uses the unfloored P. "
-       "auto: weight of half a particle layer, phi drho G_n d / 2 (0 without gravity)", {}, {}, {},
+       "pressure floor, max(P, P_min), where pressure.floor says. auto: weight of half a particle layer, "
+       "phi drho G_n d / 2 (0 without gravity)", {}, {}, {},
        number_or_auto(FIELD(pressure.P_min))},
+      {"pressure.floor", Type::string, std::string("inertial"), "",
+       "where P_min floors the pressure: inertial = in the inertial number I (and so g_loc) only, the viscosity P/g "
+       "and the stress ratio tau/P use the unfloored P; full = in P/g, tau/P and I (docs/model.md section 3)", {},
+       {"inertial", "full"}, {}, choice(FIELD(pressure.floor), pressure_floor_names())},
 
       {"fluidity.bc_lo", Type::string, std::string("zero_flux"), "",  // 1D scenes only
        "fluidity condition at the low end (y = 0 or r = R_i): zero_flux | value", one_d, {"zero_flux", "value"},

@@ -53,6 +53,7 @@ const Names<InitialKind>& initial_names();
 const Names<SteadyMethod>& steady_method_names();
 const Names<ReducedStart>& reduced_start_names();
 const Names<SplitProfile>& split_profile_names();
+const Names<PressureFloor>& pressure_floor_names();
 const Names<FluidityBCKind>& fluidity_bc_names();
 const Names<Cluster>& cluster_names();  // without Cluster::interior, which only split_bottom derives
 

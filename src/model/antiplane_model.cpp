@@ -16,7 +16,8 @@
 //   F_g = -A^2 d^2 lap(g)/g + (mu_s - mu)                           mu <= mu_s
 //   F_g = -A^2 d^2 lap(g)/g + alpha (mu - mu_s)(1 - I_loc(mu)/I)    mu >  mu_s
 // with the finite-volume Laplacian of volume int r dr dy, mu = tau/P = gdot/g and
-// I = gdot sqrt(rho d^2 / max(P, P_min)), gdot = mu g.
+// I = gdot sqrt(rho d^2 / max(P, P_min)), gdot = mu g. With the full pressure floor
+// (ModelSpec::floor_everywhere) P is max(P, P_min) in P/g and in mu = tau/P as well.
 //
 // The shear stress components at a cell centre are the means of its two face fluxes per
 // direction (over r_c^2 dy along x, over int r^3 dr / r_c along y). Taking mu from the fluxes
@@ -52,8 +53,10 @@ AntiPlaneModel::AntiPlaneModel(ModelSpec spec)
   for (int c = 0; c < nc; ++c) {
     P_eff_[c] = std::max(spec_.P[c], spec_.P_min);
     s_[c] = rheology::rate_to_inertial(spec_.material, P_eff_[c]);
-    wx_[c] = grid_.stress_weight_x(c) / spec_.P[c];
-    wy_[c] = one_dimensional() ? 0.0 : grid_.stress_weight_y(c) / spec_.P[c];
+    // mu = tau/P with the unfloored P (pressure.floor = inertial) or with max(P, P_min) (full)
+    const double P_mu = spec_.floor_everywhere ? P_eff_[c] : spec_.P[c];
+    wx_[c] = grid_.stress_weight_x(c) / P_mu;
+    wy_[c] = one_dimensional() ? 0.0 : grid_.stress_weight_y(c) / P_mu;
   }
   set_face_pressures();
   if (std::none_of(wbc_.begin(), wbc_.end(), [](const VelocityBC& b) { return b.kind == VelocityBC::velocity; }))
@@ -132,6 +135,8 @@ void AntiPlaneModel::set_face_pressures() {
   for (std::size_t k = 0; k < faces.size(); ++k) {
     const Face& F = faces[k];
     if (!F.interior()) P_face_[k] = std::max(P_face_[k], 0.5 * spec_.P[F.L >= 0 ? F.L : F.R]);
+    // the full floor: P/g with max(P, P_min) at every face
+    if (spec_.floor_everywhere) P_face_[k] = std::max(P_face_[k], spec_.P_min);
   }
 }
 

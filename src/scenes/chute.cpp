@@ -22,7 +22,9 @@ class Chute final : public detail::ColumnScene {
  private:
   double tan_theta() const { return std::tan(c_.geometry.theta_deg * std::numbers::pi / 180.0); }
   bool h_stop_applies() const {
-    return c_.pressure.P_top == 0.0 && layout().g_lo.kind == FluidityBC::dirichlet && layout().g_lo.value == 0.0;
+    // (with the full floor tau/max(P, P_min) falls below tan(theta) within P_min of the surface)
+    return c_.pressure.P_top == 0.0 && layout().g_lo.kind == FluidityBC::dirichlet && layout().g_lo.value == 0.0 &&
+           (c_.pressure.floor == PressureFloor::inertial || c_.pressure.P_min == 0.0);
   }
   double h_stop() const {
     const Material& m = c_.material;
@@ -60,9 +62,9 @@ class Chute final : public detail::ColumnScene {
     const std::string onset = k ? fmt::format("on this grid ({} cells) the onset of flow is at H = {:.6g} m", grid().nx, *k * H)
                                 : std::string("no onset of flow found on this grid");
     if (!h_stop_applies())
-      return fmt::format("H = {:.6g} m is below the onset of flow: {} (H_stop has no closed form with P_top > 0); g = 0 "
+      return fmt::format("H = {:.6g} m is below the onset of flow: {} (H_stop has no closed form {}); g = 0 "
                          "is the only steady state; a thicker layer or a steeper chute flows",
-                         H, onset);
+                         H, onset, c_.pressure.P_top > 0.0 ? "with P_top > 0" : "with pressure.floor = \"full\"");
     if (H < h_stop())
       return fmt::format("H = {:.6g} m is below H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m ({}): the "
                          "layer arrests, g = 0 is the only steady state; a thicker layer or a steeper chute flows",
@@ -77,6 +79,9 @@ class Chute final : public detail::ColumnScene {
     if (c_.pressure.P_top > 0.0)
       return "# H_stop: the formula (pi/2) A d / sqrt(tan(theta) - mu_s) holds for P_top = 0 only "
              "(with a top load mu = tau/P is below tan(theta) near the surface)\n";
+    if (!h_stop_applies())
+      return "# H_stop: the formula (pi/2) A d / sqrt(tan(theta) - mu_s) does not hold with pressure.floor = \"full\" "
+             "(mu = tau/max(P, P_min) is below tan(theta) within P_min of the surface); ngf onset computes it\n";
     if (tan_theta() > c_.material.mu_s)
       return fmt::format("# H_stop = (pi/2) A d / sqrt(tan(theta) - mu_s) = {:.6g} m (with g = 0 at the base)\n", h_stop());
     return "# tan(theta) <= mu_s: no flow at any thickness\n";

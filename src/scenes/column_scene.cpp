@@ -115,6 +115,7 @@ SceneGrid ColumnScene::specify(const GridSize& g, Form form) const {
   for (int i = 0; i < n; ++i) s.P[i] = c_.pressure.P_top + m.phi * m.drho * layout_.G_n * (layout_.hi - axis.centres()[i]);
   if (layout_.body_force != 0.0) s.body_force.assign(n, layout_.body_force);
   s.P_min = c_.pressure.P_min;
+  s.floor_everywhere = c_.pressure.floor == PressureFloor::full;
 
   // scales from the local solution
   const LocalSolution loc = local_solution(s);
@@ -388,7 +389,8 @@ std::string ColumnScene::describe() const {
   std::string t;
   t += fmt::format("# grid: {} cells on [{:.6g}, {:.6g}] m ({}), cell widths {:.4g} to {:.4g} m\n", axis.n(), axis.lo(),
                    axis.hi(), layout_.coordinate, axis.min_width(), axis.max_width());
-  t += fmt::format("# pressure at cell centres: {:.6g} to {:.6g} Pa; floor in I: {:.6g} Pa\n", *Pmin, *Pmax, sg.spec.P_min);
+  t += fmt::format("# pressure at cell centres: {:.6g} to {:.6g} Pa; floor {:.6g} Pa ({})\n", *Pmin, *Pmax, sg.spec.P_min,
+                   sg.spec.floor_everywhere ? "in P/g, tau/P and I" : "in I only");
   t += fmt::format("# unknowns: {} (w and ln g per cell), banded Jacobian (bandwidth 3)\n", 2 * axis.n());
   t += fmt::format("# nominal scales: w {:.6g} {}, g {:.6g} 1/s\n", sg.spec.w_scale, layout_.w_unit, sg.g_nominal);
   return t + describe_extra();

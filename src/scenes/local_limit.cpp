@@ -43,7 +43,7 @@ struct Column {
     const double a = axi ? x * x : 1.0;
     const double tau = (phi_hi + F_above[i]) / a;
     const double P = s.P[i], Pr = std::max(P, s.P_min);
-    mu = std::abs(tau) / P;
+    mu = std::abs(tau) / (s.floor_everywhere ? Pr : P);
     g = rheology::g_loc(s.material, mu, Pr);
     dwdx = (tau >= 0 ? 1.0 : -1.0) * mu * g / (axi ? x : 1.0);
   }

@@ -110,6 +110,7 @@ SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) s.P[i + nx * j] = c_.pressure.P_top + m.phi * m.drho * c_.G * (geo.H - ay.centres()[j]);
   s.P_min = c_.pressure.P_min;
+  s.floor_everywhere = c_.pressure.floor == PressureFloor::full;
   s.w_bc.x_lo.assign(ny, {VelocityBC::velocity, omega0});  // shaft
   s.w_bc.x_hi.assign(ny, {VelocityBC::velocity, 0.0});     // outer wall
   s.w_bc.y_hi.assign(nx, {VelocityBC::free, 0.0});         // free surface or frictionless plate
@@ -332,8 +333,9 @@ std::string SplitBottom::describe() const {
                    ax.n(), ay.n(), ax.lo(), ax.hi(), ay.hi(), ax.min_width(), ax.max_width(), ay.min_width(),
                    ay.max_width());
   t += fmt::format("# unknowns: {} (omega and ln g per cell), sparse Jacobian (KLU, AMD ordering)\n", 2L * ax.n() * ay.n());
-  t += fmt::format("# pressure: {:.6g} Pa at the top to {:.6g} Pa at the bottom; floor in I: {:.6g} Pa\n",
-                   c_.pressure.P_top, sg.spec.P.front(), sg.spec.P_min);
+  t += fmt::format("# pressure: {:.6g} Pa at the top to {:.6g} Pa at the bottom; floor {:.6g} Pa ({})\n",
+                   c_.pressure.P_top, sg.spec.P.front(), sg.spec.P_min,
+                   sg.spec.floor_everywhere ? "in P/g, tau/P and I" : "in I only");
   t += fmt::format("# top: {}; split: width {:.4g} m about R_S = {:.4g} m\n",
                    c_.pressure.P_top > 0 ? "plate (P_top, no shear traction)" : "free surface", geo.split_width, geo.R_S);
   return t;

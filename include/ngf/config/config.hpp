@@ -24,6 +24,8 @@ enum class InitialKind { automatic, estimate, uniform };  // automatic: estimate
 enum class SteadyMethod { automatic, newton, ptc };
 enum class ReducedStart { dynamic, estimate };
 enum class SplitProfile { linear, smooth };
+// Where pressure.P_min floors the pressure: in I only, or in P/g, mu = tau/P and I.
+enum class PressureFloor { inertial, full };
 enum class FluidityBCKind { zero_flux, value };
 
 // Names as written in case files and outputs ("planar_shear", "transient-to-steady", ...).
@@ -67,6 +69,7 @@ struct CaseConfig {
     double P_top = 100.0;   // Pa (scene defaults: chute and split_bottom 0)
     bool gravity = false;   // planar: the weight of the layer adds to P
     double P_min = 0.0;     // resolved ("auto" = phi drho G_n d / 2, 0 without gravity) (Pa)
+    PressureFloor floor = PressureFloor::inertial;  // where P_min applies (docs/model.md section 3)
   } pressure;
 
   struct Fluidity {

@@ -24,7 +24,9 @@ struct ModelSpec {
   Material material;
   Form form = Form::dynamic;
   std::vector<double> P;            // per cell (index i + nx j), unfloored (Pa)
-  double P_min = 0.0;               // pressure floor; enters I (and so g_loc) only (Pa)
+  double P_min = 0.0;               // pressure floor max(P, P_min): in I (and so g_loc), and with
+                                    // floor_everywhere also in P/g and mu = tau/P (Pa)
+  bool floor_everywhere = false;    // pressure.floor = "full" (docs/model.md section 3)
   std::vector<double> body_force;   // per cell, momentum source per plain volume, added as f dx dy (planar: N/m^3); empty = none
   std::vector<double> g_source;     // per cell, extra source in t0 dg/dt (1/s); tests only
   BoundaryData<VelocityBC> w_bc;    // x_lo/x_hi: ny entries (1 in 1D); y_lo/y_hi: nx entries (none in 1D)
