@@ -176,3 +176,33 @@ TEST(Check, StretchedGridsRoutesAgreeInEveryScalar) {
       EXPECT_LE(jd(r.json, "ida_vs_kinsol", "worst_asserted_scalar_diff"), 1e-8) << r.text;
     }
 }
+
+// The verdict is the numerics (IDA limit = KINSOL) and the stability; the form difference is
+// physics and enters the verdict only where the case bounds it. The weak-gravity layer at
+// eps = 0.04 has forms 1e-3 apart: without a bound the check passes and says it did not assert
+// the forms; with a bound below the difference it fails; the report says where the differences
+// are largest, with the validity there, and how large they are where the linearisation holds.
+TEST(Check, FormDifferenceIsAVerdictOnlyWhereTheCaseBoundsIt) {
+  const CaseConfig free_case = load_case_text(layer_case(0.04), "weak_gravity");
+  ASSERT_TRUE(std::isnan(free_case.check.max_dw_forms) && std::isnan(free_case.check.max_dg_forms)) << "default: no bound";
+  const CheckReport r = run_check(free_case);
+  EXPECT_TRUE(r.passed) << r.text;
+  const auto& f = r.json["dynamic_vs_reduced"];
+  EXPECT_FALSE(f["asserted"].get<bool>());
+  EXPECT_FALSE(f.contains("pass"));
+  EXPECT_TRUE(r.text.find("not asserted") != std::string::npos) << r.text;
+  const double dg = f["max_dg_over_max_g"].get<double>();
+  EXPECT_GT(dg, 1e-5);
+  ASSERT_TRUE(f["max_dg_at"].contains("y_m")) << f.dump();
+  EXPECT_TRUE(f["max_dg_at"].contains("validity"));
+  EXPECT_LE(f["where_validity_below_0.1"]["max_dg_over_max_g"].get<double>(), dg);
+  const double inside = f["where_validity_below_0.1"]["max_dg_over_max_g"].get<double>();
+  const double outside = f["where_validity_above_0.1"]["max_dg_over_max_g"].get<double>();
+  EXPECT_EQ(std::max(inside, outside), dg);
+  const CheckReport bounded = run_check(with_overrides(free_case, {fmt::format("check.max_dg_forms={:.17g}", 0.5 * dg)}));
+  EXPECT_FALSE(bounded.passed) << bounded.text;
+  EXPECT_TRUE(bounded.json["dynamic_vs_reduced"]["asserted"].get<bool>());
+  EXPECT_FALSE(bounded.json["dynamic_vs_reduced"]["pass"].get<bool>());
+  const CheckReport loose = run_check(with_overrides(free_case, {fmt::format("check.max_dg_forms={:.17g}", 2.0 * dg)}));
+  EXPECT_TRUE(loose.passed) << loose.text;
+}

@@ -309,7 +309,7 @@ TEST(Config, EveryBadValueIsAnInputErrorNamingItsKey) {
       {{S, "output.probes=[1.5, 0.5]"}, {"output.probes", "outside the cell"}},
       {{"check.perturbation=0"}, {"check.perturbation"}},
       {{"check.max_dw_forms=-0.1"}, {"check.max_dw_forms"}},
-      {{"check.max_dg_forms=nan"}, {"check.max_dg_forms"}},
+      {{"check.max_dg_forms=inf"}, {"check.max_dg_forms"}},
       // series
       {{"series.key=pressure.P_top"}, {"series.values", "empty"}},
       {{"series.key=material.dd", "series.values=[1]"}, {"series.key", "material.dd"}},

@@ -56,7 +56,7 @@ void length(const char* key, double v) {
 // Keys whose nan means "not set" (the drive value of the other drive kind); check_drive rules.
 bool nan_means_unset(const std::string& key) {
   return key == "drive.wall_stress" || key == "drive.inner_torque" || key == "drive.wall_speed" ||
-         key == "drive.inner_speed";
+         key == "drive.inner_speed" || key == "check.max_dw_forms" || key == "check.max_dg_forms";
 }
 
 // Every number the scene uses is a number and finite, whatever the key and the mode, before any
@@ -345,10 +345,11 @@ void check_probes(const CaseConfig& c) {
 
 void check_check(const CaseConfig& c) {
   const auto& k = c.check;
-  require(std::isfinite(k.max_dw_forms) && k.max_dw_forms >= 0.0,
-          fmt::format("check.max_dw_forms = {}: must be >= 0", k.max_dw_forms));
-  require(std::isfinite(k.max_dg_forms) && k.max_dg_forms >= 0.0,
-          fmt::format("check.max_dg_forms = {}: must be >= 0", k.max_dg_forms));
+  // nan: no bound (the form differences are reported, not asserted)
+  require(std::isnan(k.max_dw_forms) || (std::isfinite(k.max_dw_forms) && k.max_dw_forms >= 0.0),
+          fmt::format("check.max_dw_forms = {}: must be >= 0 (or nan: no bound)", k.max_dw_forms));
+  require(std::isnan(k.max_dg_forms) || (std::isfinite(k.max_dg_forms) && k.max_dg_forms >= 0.0),
+          fmt::format("check.max_dg_forms = {}: must be >= 0 (or nan: no bound)", k.max_dg_forms));
   require(std::isfinite(k.perturbation) && k.perturbation > 0.0,
           fmt::format("check.perturbation = {}: must be positive", k.perturbation));
 }

@@ -23,7 +23,10 @@
 //    thin wall cell. The erf band fit and the torque imbalance (a round-off-level number) are
 //    reported but not asserted.
 //  * 2 vs 3 (physics): max |w2 - w3| / |w_wall| <= check.max_dw_forms and max |g2 - g3| / max g2 <=
-//    check.max_dg_forms; scalars reported.
+//    check.max_dg_forms, only where the case sets a bound (default nan: reported, not part of the
+//    verdict, since the forms differ by physics and near the split of the split-bottom cell the
+//    difference grows with refinement); where each is largest, with the validity there, and the
+//    largest differences inside and outside the region where the linearisation holds.
 //  * stability: the restart reaches the steady detector (no collapse to g = 0, no run-away), its end
 //    state is closer to the steady state than the initial perturbation was, and its KINSOL polish
 //    lands on the steady state of stage 2 within tol_12.
@@ -95,8 +98,28 @@ double max_abs(const std::vector<double>& v) {
 
 struct FieldDiff {
   double max_dw = NAN, rms_dw = NAN, max_dg = NAN, rms_dg = NAN;
+  std::size_t at_dw = 0, at_dg = 0;  // the cells of the largest differences
   std::vector<double> dw, dg;  // signed, normalised
 };
+
+// The position of cell c of a result: 1D {x}, 2D {r, z} (m).
+ojson position(const RunResult& r, std::size_t c) {
+  const ResultData& d = r.data;
+  if (d.field_shape.size() == 2) {
+    const std::size_t nx = d.field_shape[1];
+    const std::vector<double>* rc = nullptr;
+    const std::vector<double>* zc = nullptr;
+    for (const auto& g : d.grid) {
+      if (g.name == "r_centres") rc = &g.values;
+      if (g.name == "z_centres") zc = &g.values;
+    }
+    if (rc && zc) return {{"r_m", (*rc)[c % nx]}, {"z_m", (*zc)[c / nx]}};
+    return {{"cell", c}};
+  }
+  if (c < d.centres.size()) return {{d.string_attrs.count("coordinate") ? d.string_attrs.at("coordinate") + "_m" : "x_m",
+                                     d.centres[c]}};
+  return {{"cell", c}};
+}
 
 // (a - b) normalised by w_wall and by max g of b.
 FieldDiff field_diff(const RunResult& a, const RunResult& b, double w_wall) {
@@ -111,8 +134,8 @@ FieldDiff field_diff(const RunResult& a, const RunResult& b, double w_wall) {
   for (std::size_t i = 0; i < n; ++i) {
     d.dw[i] = (wa[i] - wb[i]) / std::abs(w_wall);
     d.dg[i] = (ga[i] - gb[i]) / gmax;
-    d.max_dw = std::max(d.max_dw, std::abs(d.dw[i]));
-    d.max_dg = std::max(d.max_dg, std::abs(d.dg[i]));
+    if (std::abs(d.dw[i]) > d.max_dw) d.max_dw = std::abs(d.dw[i]), d.at_dw = i;
+    if (std::abs(d.dg[i]) > d.max_dg) d.max_dg = std::abs(d.dg[i]), d.at_dg = i;
     sw += d.dw[i] * d.dw[i];
     sg += d.dg[i] * d.dg[i];
   }
@@ -176,6 +199,8 @@ ojson scalar_diffs(const nlohmann::json& a, const nlohmann::json& b, double tol,
 
 
 ojson jnum(double v) { return std::isfinite(v) ? ojson(v) : ojson(nullptr); }
+
+constexpr double kStageFtol = 1e-12;  // the dynamic stages' residual target (at most the case's)
 
 // The stability restart (stage 4).
 struct Stability {
@@ -296,6 +321,8 @@ struct Internal {
   FieldDiff d12, d23, d13;
   double w_wall = 1, worst12 = 0;
   bool have12 = false, have23 = false, have13 = false, pass12 = false, passf = false;
+  bool forms_asserted = false;                  // the case sets check.max_dw_forms or check.max_dg_forms
+  double dg_valid = NAN, dg_invalid = NAN;      // max |dg| where the linearisation holds / does not
   Stability st;
 };
 
@@ -306,6 +333,10 @@ void run_stages(Internal& in) {
     s.mode = mode;
     s.form = form;
     if (mode == Mode::transient_to_steady) s.solver.polish = true;
+    // The two dynamic routes are solved to min(solver.ftol, 1e-12): two verified states differ by
+    // ftol times a condition factor that grows with the grid (chute, 3200 cells: scalars 1.5e-7
+    // apart at ftol 1e-10, 2e-10 at 1e-12), while the tolerances stay those of the case's ftol.
+    if (form == Form::dynamic) s.solver.ftol = std::min(s.solver.ftol, kStageFtol);
     return s;
   };
   in.s1 = run_stage("ida", stage_case(Mode::transient_to_steady, Form::dynamic));
@@ -373,12 +404,39 @@ void compare_forms(Internal& in) {
       jf["ida_vs_reduced"] = {{"max_dw_over_w_wall", in.d13.max_dw}, {"rms_dw_over_w_wall", in.d13.rms_dw},
                               {"max_dg_over_max_g", in.d13.max_dg}, {"rms_dg_over_max_g", in.d13.rms_dg}};
     }
-    in.passf = in.d23.max_dw <= in.c.check.max_dw_forms && in.d23.max_dg <= in.c.check.max_dg_forms;
+    // a bound is asserted only where the case sets one: the forms differ by physics, and near a
+    // singular point (the split of the split-bottom cell) the difference grows with refinement
+    const double bw = in.c.check.max_dw_forms, bg = in.c.check.max_dg_forms;
+    in.passf = (std::isnan(bw) || in.d23.max_dw <= bw) && (std::isnan(bg) || in.d23.max_dg <= bg);
   }
-  jf["pass"] = in.passf;
-  in.rep.json["dynamic_vs_reduced"] = jf;
+  jf["asserted"] = in.forms_asserted;
+  if (in.forms_asserted) jf["pass"] = in.passf;
   if (ref) {
     in.val = validity(in.c.material, ref->out);
+    if (in.have23) {
+      // where the differences are largest, and what the validity of the linearisation is there
+      const auto where = [&](std::size_t c) {
+        ojson p = position(ref->out, c);
+        p["validity"] = in.val.residual[c];
+        return p;
+      };
+      jf["max_dw_at"] = where(in.d23.at_dw);
+      jf["max_dg_at"] = where(in.d23.at_dg);
+      // the differences where the linearisation holds (validity < 0.1) and where it does not
+      double dw_in = 0, dg_in = 0, dw_out = 0, dg_out = 0;
+      for (std::size_t c = 0; c < in.val.residual.size(); ++c) {
+        const bool holds = in.val.residual[c] < 0.1;
+        (holds ? dw_in : dw_out) = std::max(holds ? dw_in : dw_out, std::abs(in.d23.dw[c]));
+        (holds ? dg_in : dg_out) = std::max(holds ? dg_in : dg_out, std::abs(in.d23.dg[c]));
+      }
+      jf["where_validity_below_0.1"] = {{"max_dw_over_w_wall", dw_in}, {"max_dg_over_max_g", dg_in}};
+      jf["where_validity_above_0.1"] = {{"max_dw_over_w_wall", dw_out}, {"max_dg_over_max_g", dg_out}};
+      in.dg_valid = dg_in;
+      in.dg_invalid = dg_out;
+    }
+  }
+  in.rep.json["dynamic_vs_reduced"] = jf;
+  if (ref) {
     in.rep.json["validity"] = {
         {"definition", "|R_reduced - R_dynamic| / (|mu_s - mu| + b I^alpha) on the dynamic steady state "
                        "(the reduced equation's residual relative to its local terms)"},
@@ -427,11 +485,16 @@ std::string report_text(const Internal& in) {
                      in.d12.max_dw, in.d12.max_dg, in.tol12, in.worst12, in.tol_scalar, pf(in.pass12));
   else
     t += "  1 vs 2  not available  FAIL\n";
-  if (in.have23)
-    t += fmt::format("  2 vs 3  max|dw|/w_wall {:.2e} (<= {:.3g})  max|dg|/max g {:.2e} (<= {:.3g})  rms {:.2e} / {:.2e}  {}\n",
-                     in.d23.max_dw, max_dw, in.d23.max_dg, max_dg, in.d23.rms_dw, in.d23.rms_dg, pf(in.passf));
-  else
-    t += "  2 vs 3  not available  FAIL\n";
+  const auto bound = [](double b) { return std::isnan(b) ? std::string("") : fmt::format(" (<= {:.3g})", b); };
+  if (in.have23) {
+    t += fmt::format("  2 vs 3  max|dw|/w_wall {:.2e}{}  max|dg|/max g {:.2e}{}  rms {:.2e} / {:.2e}  {}\n", in.d23.max_dw,
+                     bound(max_dw), in.d23.max_dg, bound(max_dg), in.d23.rms_dw, in.d23.rms_dg,
+                     in.forms_asserted ? pf(in.passf) : std::string("(physics: reported, not asserted)"));
+    t += fmt::format("          max|dg| where the linearisation holds (validity < 0.1) {:.2e}, elsewhere {:.2e}\n",
+                     in.dg_valid, in.dg_invalid);
+  } else {
+    t += fmt::format("  2 vs 3  not available{}\n", in.forms_asserted ? "  FAIL" : " (not part of the verdict)");
+  }
   if (in.ref)
     t += fmt::format("  validity (reduced residual on the dynamic state): {:.1f} % of cells below 0.1, max {:.2e}\n",
                      100 * in.val.frac_below_0p1, in.val.max_residual);
@@ -443,6 +506,9 @@ std::string report_text(const Internal& in) {
   t += fmt::format("  check: {}\n", in.rep.passed ? "PASSED" : "FAILED");
   return t;
 }
+
+// A bound of the form difference as written in the report: its value, or that there is none.
+ojson bound_json(double b) { return std::isnan(b) ? ojson("not set: reported, not asserted") : ojson(b); }
 
 Internal check_internal(const CaseConfig& c_in) {
   Internal in;
@@ -469,13 +535,20 @@ Internal check_internal(const CaseConfig& c_in) {
                      {"tol_scalar", in.tol_scalar},
                      {"tol_scalar_rule", "max(1e-8, 100 * solver.ftol): the reported scalars (wall stress, torque, flow "
                                          "rate, probes; probe g relative to max g)"},
-                     {"max_dw_forms", in.c.check.max_dw_forms},
-                     {"max_dg_forms", in.c.check.max_dg_forms}};
+                     {"stage_ftol", std::min(in.c.solver.ftol, kStageFtol)},
+                     {"stage_ftol_rule", "the dynamic stages (IDA + polish, KINSOL) solve to min(solver.ftol, 1e-12), so "
+                                         "that their agreement does not depend on the grid's condition"},
+                     {"max_dw_forms", bound_json(in.c.check.max_dw_forms)},
+                     {"max_dg_forms", bound_json(in.c.check.max_dg_forms)}};
+  in.forms_asserted = !std::isnan(in.c.check.max_dw_forms) || !std::isnan(in.c.check.max_dg_forms);
   run_stages(in);
   compare_solvers(in);
   compare_forms(in);
   check_stability(in);
-  in.rep.passed = in.s1.ok && in.s2.ok && in.s3.ok && in.pass12 && in.passf && (!in.st.ran || in.st.returned);
+  // The verdict: the numerics (IDA limit = KINSOL) and the stability; the forms only where the case
+  // bounds their difference (then the reduced stage must solve too).
+  in.rep.passed = in.s1.ok && in.s2.ok && in.pass12 && (!in.st.ran || in.st.returned) &&
+                  (!in.forms_asserted || (in.s3.ok && in.passf));
   J["passed"] = in.rep.passed;
   in.rep.text = report_text(in);
   return in;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -114,7 +115,8 @@ struct CaseConfig {
   } output;
 
   struct Check {
-    double max_dw_forms = 0.05, max_dg_forms = 0.2;
+    // bounds on the form differences, asserted when set (NaN: reported only)
+    double max_dw_forms = std::numeric_limits<double>::quiet_NaN(), max_dg_forms = std::numeric_limits<double>::quiet_NaN();
     bool stability = true;
     double perturbation = 1e-3;
   } check;
