@@ -647,3 +647,27 @@ TEST_F(Cli, CheckExitCodesAndReport) {
   const Result input = ngf({"check", c.string(), "--set", "material.d=-1"});
   EXPECT_EQ(input.code, 2) << context(input);
 }
+
+// `ngf onset`: exit 0 with the report and the mode file where the case fixes the stress ratio;
+// exit 2 with the reason where it does not (a wall driven at a speed, the 2D cell), and no report.
+TEST_F(Cli, OnsetExitCodesAndReport) {
+  const fs::path c = write_case("ons", "[case]\nscene = \"chute\"\n[grid]\nn = 100\n");
+  const Result ok = ngf({"onset", c.string(), "--out", (root / "ons_ok").string()});
+  EXPECT_EQ(ok.code, 0) << context(ok);
+  EXPECT_TRUE(fs::is_regular_file(root / "ons_ok" / "onset.json")) << listing(root / "ons_ok");
+  EXPECT_TRUE(fs::is_regular_file(root / "ons_ok" / "onset.h5")) << listing(root / "ons_ok");
+  EXPECT_TRUE(contains(ok.out, "onset on this grid")) << context(ok);
+  EXPECT_TRUE(contains(ok.out, "closed form")) << context(ok);
+  const nlohmann::json j = nlohmann::json::parse(read_text(root / "ons_ok" / "onset.json"));
+  EXPECT_EQ(j["parameter"], "geometry.H");
+  EXPECT_GT(j["critical"]["value"].get<double>(), 0.0);
+  const fs::path speed = write_case("ons_speed", "[case]\nscene = \"annular\"\n[grid]\nn = 50\n");
+  const Result no = ngf({"onset", speed.string(), "--out", (root / "ons_no").string()});
+  EXPECT_EQ(no.code, 2) << context(no);
+  EXPECT_TRUE(contains(no.err, "prescribed speed")) << context(no);
+  EXPECT_FALSE(fs::exists(root / "ons_no" / "onset.json")) << listing(root / "ons_no");
+  const Result sb = ngf({"onset", (fs::path(NGF_SOURCE_DIR) / "cases" / "split_bottom.toml").string(), "--out",
+                         (root / "ons_sb").string()});
+  EXPECT_EQ(sb.code, 2) << context(sb);
+  EXPECT_TRUE(contains(sb.err, "split_bottom")) << context(sb);
+}
