@@ -195,10 +195,15 @@ TEST(Check, FormDifferenceIsAVerdictOnlyWhereTheCaseBoundsIt) {
   EXPECT_GT(dg, 1e-5);
   ASSERT_TRUE(f["max_dg_at"].contains("y_m")) << f.dump();
   EXPECT_TRUE(f["max_dg_at"].contains("validity"));
-  EXPECT_LE(f["where_validity_below_0.1"]["max_dg_over_max_g"].get<double>(), dg);
-  const double inside = f["where_validity_below_0.1"]["max_dg_over_max_g"].get<double>();
-  const double outside = f["where_validity_above_0.1"]["max_dg_over_max_g"].get<double>();
-  EXPECT_EQ(std::max(inside, outside), dg);
+  EXPECT_EQ(f["where_validity_below_0.1"]["cells"].get<long>() + f["where_validity_above_0.1"]["cells"].get<long>(), 80);
+  // the largest difference of the two regions is the overall one (a region without cells has none)
+  double regions_max = 0.0;
+  for (const char* region : {"where_validity_below_0.1", "where_validity_above_0.1"}) {
+    const auto& g = f.at(region);
+    if (g.at("cells").get<long>() > 0) regions_max = std::max(regions_max, g.at("max_dg_over_max_g").get<double>());
+    else EXPECT_FALSE(g.contains("max_dg_over_max_g")) << region;
+  }
+  EXPECT_EQ(regions_max, dg);
   const CheckReport bounded = run_check(with_overrides(free_case, {fmt::format("check.max_dg_forms={:.17g}", 0.5 * dg)}));
   EXPECT_FALSE(bounded.passed) << bounded.text;
   EXPECT_TRUE(bounded.json["dynamic_vs_reduced"]["asserted"].get<bool>());

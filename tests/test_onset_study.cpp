@@ -107,9 +107,40 @@ TEST(OnsetStudy, ChuteCriticalTiltAndMuSByOnsetParameter) {
   // mu_s above the critical value is stable: the case (mu_s = 0.1 < critical) flows
   EXPECT_GT(rm.json.at("critical").at("value").get<double>(), mus.material.mu_s);
   EXPECT_GT(rm.json.at("lambda_per_t0").get<double>(), 0.0);
-  // a given bracket is used as it is
+  // a given bracket is used as it is: the same root, found inside it, with other evaluations
   const CaseConfig br = chute(100, "none", 0.0, {"onset.bracket=[0.003, 0.02]"});
-  EXPECT_NEAR(critical(run_onset(br)), critical(run_onset(chute(100))), 1e-9 * h_stop(br));
+  const OnsetReport rb = run_onset(br), rs = run_onset(chute(100));
+  EXPECT_NEAR(critical(rb), critical(rs), 1e-9 * h_stop(br));
+  const auto b = rb.json.at("critical").at("bracket").get<std::vector<double>>();
+  EXPECT_GE(b.front(), 0.003);
+  EXPECT_LE(b.back(), 0.02);
+  EXPECT_NE(rb.json.at("critical").at("evaluations").get<int>(), rs.json.at("critical").at("evaluations").get<int>());
+}
+
+// With g = 0 also at the free surface the chute's mode is sin(pi y / H): the onset is twice the
+// H_stop of the zero-flux surface, and the closed form (which assumes zero flux) is not reported.
+TEST(OnsetStudy, ChuteWithGZeroAtTheSurfaceHasNoClosedForm) {
+  const CaseConfig c = chute(200, "none", 0.0, {"fluidity.bc_hi=\"value\"", "fluidity.g_hi=0"});
+  const OnsetReport r = run_onset(c);
+  EXPECT_FALSE(r.json.at("critical").contains("closed_form")) << r.json.dump();
+  EXPECT_NEAR(critical(r) / (2.0 * h_stop(c)), 1.0, 1e-4);
+}
+
+// Negative wall stresses work by symmetry; under the full floor the closed form uses
+// max(P_top, P_min).
+TEST(OnsetStudy, PlanarOnsetWithANegativeStressAndUnderTheFullFloor) {
+  const std::vector<std::string> stress = {"drive.kind=\"stress\"", "drive.wall_speed=nan"};
+  auto with = [&](std::vector<std::string> more) {
+    more.insert(more.end(), stress.begin(), stress.end());
+    return load_case_file("cases/planar_shear.toml", more);
+  };
+  const CaseConfig neg = with({"drive.wall_stress=-37"});
+  const double tau_s = neg.material.mu_s * neg.pressure.P_top;
+  EXPECT_NEAR(critical(run_onset(neg)), -tau_s, 1e-9 * tau_s);
+  const CaseConfig full = with({"drive.wall_stress=37", "pressure.P_min=200", "pressure.floor=\"full\""});
+  const OnsetReport rf = run_onset(full);
+  EXPECT_NEAR(critical(rf), full.material.mu_s * 200.0, 1e-9 * 20.0);
+  EXPECT_NEAR(rf.json.at("critical").at("relative_to_closed_form").get<double>(), 0.0, 1e-9);
 }
 
 TEST(OnsetStudy, UniformPlanarShearOnsetIsMuSTimesP) {

@@ -157,7 +157,8 @@ TEST(SplitBottom, SmoothSplitTorqueFollowsItsH2LogHExpansion) {
   EXPECT_NEAR(t[1], runs[0].summary["torque_drive_Nm"].get<double>(), 1e-9 * t[1]);
   const double d0 = t[0] - t[1], d1 = t[1] - t[2];
   const double t_star = e1["torque_drive_Nm"].get<double>();
-  EXPECT_NEAR(t_star, t[0] + (7.0 * d0 - d1) / 9.0, 1e-12 * t[0]);
+  EXPECT_NEAR(t_star, extrapolate_h2_log_h(t[0], t[1], t[2]), 1e-12 * t[0]);  // from the levels' own torques
+  (void)d0, (void)d1;
   const double t_coarse = e0["torque_drive_Nm"].get<double>();
   const double p0 = e0["observed_order"].get<double>(), p1 = e1["observed_order"].get<double>();
   const auto t0 = e0["torques_Nm"].get<std::vector<double>>();
@@ -171,6 +172,19 @@ TEST(SplitBottom, SmoothSplitTorqueFollowsItsH2LogHExpansion) {
   EXPECT_GT(std::abs(t_power / t_star - 1.0), 3e-4);   // measured 1.2e-3: the power is not the expansion
   EXPECT_GT(p1, p0);                                   // the fitted order drifts
   EXPECT_LT(std::abs(t_star - t[0]), std::abs(t[0] - t[1]));
+}
+
+// The extrapolation formula of the smooth profile is exact for T* + a h^2 ln h + b h^2 (any a, b,
+// any h), and the order-2 Richardson value when a = 0; for a pure power h^1.45 it is not exact.
+TEST(SplitBottom, H2LogHExtrapolationIsExactForItsExpansion) {
+  const double T = 2.884e-5;
+  for (double h : {1e-3, 1.0 / 80.0, 0.3})
+    for (const auto& [a, b] : {std::pair{3e-3, -2e-4}, std::pair{-5e-2, 7e-3}, std::pair{0.0, 1e-2}}) {
+      const auto t = [&](double x) { return T + a * x * x * std::log(x) + b * x * x; };
+      EXPECT_NEAR(extrapolate_h2_log_h(t(h), t(2 * h), t(4 * h)), T, 1e-12 * T) << h << " " << a << " " << b;
+    }
+  const auto p = [&](double x) { return T + 1e-4 * std::pow(x, 1.45); };
+  EXPECT_GT(std::abs(extrapolate_h2_log_h(p(0.01), p(0.02), p(0.04)) - T), 1e-3 * std::abs(p(0.01) - T));
 }
 
 // The sharp split's torque grows like ln(1/h): no extrapolation, and the summary says why.

@@ -1,6 +1,7 @@
 // Annular Couette flow (docs/model.md section 5): r in [R_i, R_o], the inner wall driven by a
 // speed or a torque per unit height, the outer wall at rest, P = P_top uniform (no gravity), so
 // that mu = mu_w (R_i/r)^2 and the material creeps beyond the yield radius.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -21,7 +22,9 @@ class Annular final : public detail::ColumnScene {
   std::string onset_reason(const SceneGrid& sg) const override {
     if (c_.drive.kind != DriveKind::torque) return ColumnScene::onset_reason(sg);
     const double Ri = c_.geometry.R_i;
-    const double ratio = std::abs(c_.drive.inner_torque) / (2.0 * std::numbers::pi * Ri * Ri * c_.pressure.P_top);
+    const double P = c_.pressure.floor == PressureFloor::full ? std::max(c_.pressure.P_top, c_.pressure.P_min)
+                                                              : c_.pressure.P_top;
+    const double ratio = std::abs(c_.drive.inner_torque) / (2.0 * std::numbers::pi * Ri * Ri * P);
     return wall_drive_reason(sg, "the inner wall stress ratio |drive.inner_torque| / (2 pi R_i^2 P)", ratio,
                              "|drive.inner_torque|", c_.drive.inner_torque, "N m/m",
                              [](CaseConfig& c, double k) { c.drive.inner_torque *= k; });

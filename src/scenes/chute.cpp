@@ -22,8 +22,10 @@ class Chute final : public detail::ColumnScene {
  private:
   double tan_theta() const { return std::tan(c_.geometry.theta_deg * std::numbers::pi / 180.0); }
   bool h_stop_applies() const {
-    // (with the full floor tau/max(P, P_min) falls below tan(theta) within P_min of the surface)
+    // g = 0 at the base, zero flux at the free surface (the mode sin(pi y / (2H))); with the full
+    // floor tau/max(P, P_min) falls below tan(theta) within P_min of the surface
     return c_.pressure.P_top == 0.0 && layout().g_lo.kind == FluidityBC::dirichlet && layout().g_lo.value == 0.0 &&
+           layout().g_hi.kind == FluidityBC::zero_flux &&
            (c_.pressure.floor == PressureFloor::inertial || c_.pressure.P_min == 0.0);
   }
   double h_stop() const {

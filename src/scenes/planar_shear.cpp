@@ -1,6 +1,7 @@
 // Planar shear (docs/model.md section 5): y in [0, L], the wall y = 0 at rest, the wall y = L
 // driven by a speed or a shear stress; P = P_top, plus the weight phi drho G (L - y) of the layer
 // with pressure.gravity (a creeping zone below the sheared layer).
+#include <algorithm>
 #include <cmath>
 
 #include "column_scene.hpp"
@@ -16,8 +17,13 @@ class PlanarShear final : public detail::ColumnScene {
 
  private:
   // A stress drive fixes the stress ratio |wall_stress| / P at the driving wall (its largest).
-  std::string onset_reason(const SceneGrid& sg) const override {
+  // the pressure of the stress ratio at the driving wall (floored under pressure.floor = full)
+  double P_ratio() const {
     const double P = P_drive_wall();
+    return c_.pressure.floor == PressureFloor::full ? std::max(P, c_.pressure.P_min) : P;
+  }
+  std::string onset_reason(const SceneGrid& sg) const override {
+    const double P = P_ratio();
     if (c_.drive.kind != DriveKind::stress || !(P > 0.0)) return ColumnScene::onset_reason(sg);
     return wall_drive_reason(sg, "the wall stress ratio |drive.wall_stress| / P", std::abs(c_.drive.wall_stress) / P,
                              "|drive.wall_stress|", c_.drive.wall_stress, "Pa",
@@ -26,12 +32,13 @@ class PlanarShear final : public detail::ColumnScene {
 
   std::string onset_parameter() const override { return c_.drive.kind == DriveKind::stress ? "drive.wall_stress" : ""; }
   // Without gravity and with zero fluidity flux at both walls mu = |wall_stress| / P_top is uniform
-  // and the leading mode is uniform too (lambda = mu - mu_s, exactly on any grid): onset at mu_s P_top.
+  // (P_top floored at P_min under the full floor) and the leading mode is uniform too
+  // (lambda = mu - mu_s, exactly on any grid): onset at mu_s P_top.
   std::optional<double> onset_closed_form(const std::string& parameter) const override {
     if (parameter != "drive.wall_stress" || c_.drive.kind != DriveKind::stress || c_.pressure.gravity ||
         layout().g_lo.kind != FluidityBC::zero_flux || layout().g_hi.kind != FluidityBC::zero_flux)
       return std::nullopt;
-    return std::copysign(c_.material.mu_s * c_.pressure.P_top, c_.drive.wall_stress);
+    return std::copysign(c_.material.mu_s * P_ratio(), c_.drive.wall_stress);
   }
 
   static detail::ColumnLayout make_layout(const CaseConfig& c) {

@@ -32,6 +32,8 @@ double bottom_speed(double a, double b, double R_S, double w, double omega0, boo
   return (F(b) - F(a)) / (b - a);
 }
 
+double extrapolate_h2_log_h(double t0, double t1, double t2) { return t0 + (7.0 * (t0 - t1) - (t1 - t2)) / 9.0; }
+
 namespace {
 
 constexpr int kPinBaseR = 20, kPinBaseZ = 10;  // the base grid of the kept faces
@@ -247,7 +249,7 @@ nlohmann::json SplitBottom::torque_extrapolation(const AntiPlaneModel& m, double
   if (!(d0 * d1 > 0.0 && std::abs(d0) < std::abs(d1))) return reason("the changes do not shrink with one sign");
   const double p = std::log2(d1 / d0);  // the order the three grids show (both profiles: reported)
   const bool smooth = c_.geometry.split_profile == SplitProfile::smooth;
-  const double t_star = smooth ? t0 + (7.0 * d0 - d1) / 9.0 : t0 + d0 / (std::pow(2.0, p) - 1.0);
+  const double t_star = smooth ? extrapolate_h2_log_h(t0, t1, t2) : t0 + d0 / (std::pow(2.0, p) - 1.0);
   return {{"torque_drive_Nm", t_star},
           {"expansion", smooth ? "T* + a h^2 ln h + b h^2" : "T* + a h^p, p observed"},
           {"observed_order", p},

@@ -424,15 +424,23 @@ void compare_forms(Internal& in) {
       jf["max_dg_at"] = where(in.d23.at_dg);
       // the differences where the linearisation holds (validity < 0.1) and where it does not
       double dw_in = 0, dg_in = 0, dw_out = 0, dg_out = 0;
+      long n_in = 0, n_out = 0;
       for (std::size_t c = 0; c < in.val.residual.size(); ++c) {
         const bool holds = in.val.residual[c] < 0.1;
+        ++(holds ? n_in : n_out);
         (holds ? dw_in : dw_out) = std::max(holds ? dw_in : dw_out, std::abs(in.d23.dw[c]));
         (holds ? dg_in : dg_out) = std::max(holds ? dg_in : dg_out, std::abs(in.d23.dg[c]));
       }
-      jf["where_validity_below_0.1"] = {{"max_dw_over_w_wall", dw_in}, {"max_dg_over_max_g", dg_in}};
-      jf["where_validity_above_0.1"] = {{"max_dw_over_w_wall", dw_out}, {"max_dg_over_max_g", dg_out}};
-      in.dg_valid = dg_in;
-      in.dg_invalid = dg_out;
+      // a region without cells has no maximum: only its count
+      const auto region = [](long n, double dw, double dg) {
+        ojson r = {{"cells", n}};
+        if (n > 0) r["max_dw_over_w_wall"] = dw, r["max_dg_over_max_g"] = dg;
+        return r;
+      };
+      jf["where_validity_below_0.1"] = region(n_in, dw_in, dg_in);
+      jf["where_validity_above_0.1"] = region(n_out, dw_out, dg_out);
+      in.dg_valid = n_in > 0 ? dg_in : NAN;
+      in.dg_invalid = n_out > 0 ? dg_out : NAN;
     }
   }
   in.rep.json["dynamic_vs_reduced"] = jf;
@@ -490,8 +498,9 @@ std::string report_text(const Internal& in) {
     t += fmt::format("  2 vs 3  max|dw|/w_wall {:.2e}{}  max|dg|/max g {:.2e}{}  rms {:.2e} / {:.2e}  {}\n", in.d23.max_dw,
                      bound(max_dw), in.d23.max_dg, bound(max_dg), in.d23.rms_dw, in.d23.rms_dg,
                      in.forms_asserted ? pf(in.passf) : std::string("(physics: reported, not asserted)"));
-    t += fmt::format("          max|dg| where the linearisation holds (validity < 0.1) {:.2e}, elsewhere {:.2e}\n",
-                     in.dg_valid, in.dg_invalid);
+    const auto or_none = [](double v) { return std::isnan(v) ? std::string("(no cells)") : fmt::format("{:.2e}", v); };
+    t += fmt::format("          max|dg| where the linearisation holds (validity < 0.1) {}, elsewhere {}\n",
+                     or_none(in.dg_valid), or_none(in.dg_invalid));
   } else {
     t += fmt::format("  2 vs 3  not available{}\n", in.forms_asserted ? "  FAIL" : " (not part of the verdict)");
   }

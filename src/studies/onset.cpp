@@ -44,7 +44,10 @@ struct Evaluator {
     ++evaluations;
     const auto scene = Scene::create(c);
     OnsetAnalysis a = scene->onset_analysis(grid);
-    if (!a.defined) return std::nullopt;
+    if (!a.defined) {
+      last_error = a.why_not;
+      return std::nullopt;
+    }
     return a;
   }
 };
@@ -64,7 +67,9 @@ Root bisect(Evaluator& ev, double lo, int s_lo, double hi, int s_hi, double rtol
     r.lo = r.hi = r.value;
     return r;
   }
-  for (int it = 0; it < 200 && std::abs(hi - lo) > rtol * std::max(std::abs(lo), std::abs(hi)); ++it) {
+  // relative to the values, with the bracket's own width as the floor (a root at 0)
+  const double width0 = std::abs(hi - lo);
+  for (int it = 0; it < 200 && std::abs(hi - lo) > rtol * std::max({std::abs(lo), std::abs(hi), width0}); ++it) {
     const double mid = 0.5 * (lo + hi);
     const auto a = ev.at(mid);
     if (!a) {
@@ -160,6 +165,7 @@ OnsetReport run_onset(const CaseConfig& c) {
   // the same on the grid of half the cells: a Richardson value (order 2) and an error estimate
   Root coarse;
   const GridSize half{grid.nx / 2, 0};
+  const double ratio2 = std::pow(static_cast<double>(grid.nx) / half.nx, 2);  // (h_half / h)^2, 4 for even n
   if (root.found && half.nx >= 2) {
     Evaluator evc{c, key, half, 0, {}};
     CaseConfig cb = c;
@@ -189,19 +195,19 @@ OnsetReport run_onset(const CaseConfig& c) {
   if (root.found) {
     crit["value"] = root.value;
     crit["bracket"] = {root.lo, root.hi};
-    crit["distance"] = p0 / root.value - 1.0;  // the case's value relative to its onset
+    if (root.value != 0.0) crit["distance"] = p0 / root.value - 1.0;  // the case's value relative to its onset
     if (coarse.found) {
-      const double rich = root.value + (root.value - coarse.value) / 3.0;
       crit["value_half_grid"] = coarse.value;
-      crit["richardson"] = rich;
-      crit["error_estimate"] = std::abs(root.value - coarse.value) / 3.0;
+      crit["half_grid_cells"] = half.nx;
+      crit["richardson"] = root.value + (root.value - coarse.value) / (ratio2 - 1.0);
+      crit["error_estimate"] = std::abs(root.value - coarse.value) / (ratio2 - 1.0);
     } else {
       crit["value_half_grid"] = nlohmann::ordered_json{
           {"reason", coarse.reason.empty() ? std::string("the grid has too few cells to halve") : coarse.reason}};
     }
-    if (closed) {
+    if (closed && std::isfinite(*closed)) {
       crit["closed_form"] = *closed;
-      crit["relative_to_closed_form"] = root.value / *closed - 1.0;
+      if (*closed != 0.0) crit["relative_to_closed_form"] = root.value / *closed - 1.0;
     }
   } else {
     crit["reason"] = root.reason;
@@ -220,13 +226,14 @@ OnsetReport run_onset(const CaseConfig& c) {
     t += fmt::format("  {:<26} {:.6g} s (t0 / |lambda|, t0 = {:g} s)\n", s0 > 0 ? "growth time" : "decay time",
                      t0 / std::abs(here.lambda), t0);
   if (root.found) {
-    t += fmt::format("  {:<26} {} = {:.10g} (case value {:+.4g} relative to it)\n", "onset on this grid", key, root.value,
-                     p0 / root.value - 1.0);
+    t += fmt::format("  {:<26} {} = {:.10g}{}\n", "onset on this grid", key, root.value,
+                     root.value != 0.0 ? fmt::format(" (case value {:+.4g} relative to it)", p0 / root.value - 1.0) : "");
     if (coarse.found)
-      t += fmt::format("  {:<26} {:.10g} (half grid {:.10g}; error estimate {:.2g})\n", "Richardson (order 2)",
-                       root.value + (root.value - coarse.value) / 3.0, coarse.value,
-                       std::abs(root.value - coarse.value) / 3.0);
-    if (closed) t += fmt::format("  {:<26} {:.10g} (grid value {:+.3g} relative)\n", "closed form", *closed, root.value / *closed - 1.0);
+      t += fmt::format("  {:<26} {:.10g} ({} cells {:.10g}; error estimate {:.2g})\n", "Richardson (order 2)",
+                       crit["richardson"].get<double>(), half.nx, coarse.value, crit["error_estimate"].get<double>());
+    if (crit.contains("relative_to_closed_form"))
+      t += fmt::format("  {:<26} {:.10g} (grid value {:+.3g} relative)\n", "closed form", *closed,
+                       crit["relative_to_closed_form"].get<double>());
   } else {
     t += fmt::format("  {:<26} {}\n", "onset", root.reason);
   }

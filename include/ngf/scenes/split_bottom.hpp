@@ -11,4 +11,8 @@ namespace ngf {
 // 0 outside) over [a, b]: the prescribed speed of a bottom face.
 double bottom_speed(double a, double b, double R_S, double width, double omega0, bool smooth = false);
 
+// The limit T* of T(h) = T* + a h^2 ln h + b h^2 through the values on h, 2h, 4h (the smooth split
+// profile's torque expansion, docs/model.md section 7): T0 + (7 (T0 - T1) - (T1 - T2)) / 9.
+double extrapolate_h2_log_h(double t_h, double t_2h, double t_4h);
+
 }  // namespace ngf
