@@ -46,6 +46,7 @@ add_library(ngf_core STATIC
   src/mesh/grid.cpp
   src/discretization/face_grid.cpp
   src/discretization/interpolation.cpp
+  src/discretization/remap.cpp
   src/model/antiplane_model.cpp
   src/model/linear_stability.cpp
   src/solvers/sundials_common.cpp
@@ -58,6 +59,7 @@ add_library(ngf_core STATIC
   src/io/summary.cpp
   src/io/xdmf.cpp
   src/io/result_dir.cpp
+  src/io/state_reader.cpp
   src/scenes/scene.cpp
   src/scenes/column_scene.cpp
   src/scenes/planar_shear.cpp
@@ -68,6 +70,7 @@ add_library(ngf_core STATIC
   src/scenes/band_fit.cpp
   src/sim/simulation.cpp
   src/sim/observers.cpp
+  src/sim/protocol.cpp
   src/sim/result_files.cpp
   src/studies/check.cpp
   src/studies/series.cpp

@@ -1,6 +1,7 @@
 // Regression: every shipped case (one test per case and series member), shrunk by overrides, against blessed reference data in
-// tests/reference/<case>.json. One tolerance rule for every scalar: |a - b| <= 1e-7 |b| + 1e-12
-// (the steady residual target is 1e-10, so a correct build reproduces far below that).
+// tests/reference/<case>.json. One tolerance rule for every scalar of a steady state: |a - b| <=
+// 1e-7 |b| + 1e-12 (the steady residual target is 1e-10, so a correct build reproduces far below
+// that); 100 solver.rtol in place of 1e-7 for the end of a transient (mode "transient").
 // The references are regenerated only on purpose, by scripts/bless_reference.sh, which sets
 // NGF_BLESS=1; the commit that changes them must say why the numbers changed.
 #include <gtest/gtest.h>
@@ -36,6 +37,12 @@ std::map<std::string, double> scalars(const nlohmann::json& s) {
     if (s.contains(group) && (std::string(group) != "band_fit" || fit_usable))
       for (auto it = s[group].begin(); it != s[group].end(); ++it)
         if (it.value().is_number()) out[std::string(group) + "." + it.key()] = it.value().get<double>();
+  // a scheduled transient: where each stage ended (early once steady) and the wall travel
+  if (s.contains("stages"))
+    for (std::size_t i = 0; i < s["stages"].size(); ++i) {
+      out["stage" + std::to_string(i) + ".end_s"] = s["stages"][i]["end_s"].get<double>();
+      out["stage" + std::to_string(i) + ".wall_travel"] = s["stages"][i]["wall_travel"].get<double>();
+    }
   for (std::size_t i = 0; i < s["probes"].size(); ++i)
     for (const char* k : {"w_norm", "g_per_s", "mu"})
       out["probe" + std::to_string(i) + "." + k] = s["probes"][i][k].get<double>();
@@ -83,8 +90,15 @@ TEST(RegressionSet, EveryReferenceHasAMember) {
 
 TEST_P(Regression, MatchesBlessedReference) {
   const Member& m = GetParam();
-  const RunResult r = Simulation(load_case_file(m.path.string(), m.overrides)).run();
-  ASSERT_TRUE(r.converged) << m.path;
+  const CaseConfig c = load_case_file(m.path.string(), m.overrides);
+  const RunResult r = Simulation(c).run();
+  // A steady state (solved, or reached and polished) reproduces to far below its residual target
+  // 1e-10; the end of a transient only to IDA's tolerance, as another build may take other steps:
+  // 100 solver.rtol (1e-4 by default) there.
+  const bool transient_end = c.mode == Mode::transient;
+  const double rel = transient_end ? 100.0 * c.solver.rtol : 1e-7;
+  if (transient_end) ASSERT_EQ(r.summary["state"].get<std::string>(), "transient") << m.path;
+  else ASSERT_TRUE(r.converged) << m.path;
   const auto got = scalars(r.summary);
   const fs::path ref_path = fs::path("tests/reference") / (m.name + ".json");
   if (std::getenv("NGF_BLESS") != nullptr) {
@@ -104,7 +118,7 @@ TEST_P(Regression, MatchesBlessedReference) {
   for (const auto& [k, v] : got) {
     ASSERT_TRUE(want.contains(k)) << m.path << ": reference lacks " << k;
     const double b = want[k].get<double>();
-    EXPECT_LE(std::abs(v - b), 1e-7 * std::abs(b) + 1e-12) << m.name << " " << k << ": got " << v << ", blessed " << b;
+    EXPECT_LE(std::abs(v - b), rel * std::abs(b) + 1e-12) << m.name << " " << k << ": got " << v << ", blessed " << b;
   }
 }
 

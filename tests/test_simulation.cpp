@@ -151,7 +151,7 @@ TEST(Simulation, ProgressReporterPrints) {
   std::FILE* f = std::tmpfile();
   ASSERT_NE(f, nullptr);
   Simulation sim(small("annular", {"case.mode=transient", "solver.t_end=1"}));
-  sim.add_observer(std::make_shared<ProgressReporter>(f, 0.0));
+  sim.add_observer(std::make_shared<ProgressReporter>(f, 0.0, 0.0, 0.0));
   sim.run();
   std::rewind(f);
   char buf[256] = {0};

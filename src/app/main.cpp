@@ -24,7 +24,7 @@ namespace {
 struct Options {
   std::string case_path, out_dir;
   std::vector<std::string> sets;
-  bool template_only = false, progress = false;
+  bool template_only = false, progress = false, quiet = false;
   std::string cases_dir = "cases", csv = "out/bench/bench_1d.csv";
   int repeats = 5;
   long bench_n = 400;
@@ -134,7 +134,7 @@ int cmd_run(const Options& o, Target& t) {
   if (c.is_series()) {
     std::cout << fmt::format("ngf {}: series '{}' over {} ({} members)\n", ngf::version, c.name, c.series.key,
                              c.series.values.size());
-    const int failed = ngf::run_series(c, t.out->staging());
+    const int failed = ngf::run_series(c, t.out->staging(), 0, !o.quiet);
     t.out->commit();
     std::cout << fmt::format("  table: {}/series.csv, {}/series.json\n", t.dir, t.dir);
     if (failed > 0) {
@@ -144,7 +144,7 @@ int cmd_run(const Options& o, Target& t) {
     return 0;
   }
   t.out->check_names(ngf::result_file_names(c.name), "case.name");
-  const ngf::RunResult r = ngf::run_and_write(c, t.out->staging(), o.progress, t.out->run_id());
+  const ngf::RunResult r = ngf::run_and_write(c, t.out->staging(), !o.quiet, t.out->run_id());
   t.out->commit();
   std::cout << ngf::summary_text(r.summary);
   std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", t.dir, t.name, t.dir);
@@ -222,7 +222,8 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "run a case (without CASE: the built-in default case, annular Couette flow)");
   add_case_options(run, o);
   run->add_option("--out", o.out_dir, "output directory (default: output.dir or out/<case name>)");
-  run->add_flag("--progress", o.progress, "print the progress of a transient to stderr");
+  run->add_flag("--progress", o.progress, "(the default) print progress to stderr once a run takes more than a second");
+  run->add_flag("--quiet", o.quiet, "no progress output");
   auto* check = app.add_subcommand("check", "steady limit (IDA) vs direct steady solve (KINSOL) vs the reduced xi(mu) form");
   add_case_options(check, o);
   check->add_option("--out", o.out_dir, "output directory (default: out/<case name>/check)");

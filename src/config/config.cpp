@@ -229,6 +229,7 @@ class TomlShape {
 void add_from_table(const toml::table& tbl, Given& given) {
   for (auto&& [section_key, section] : tbl) {
     const std::string section_name(section_key.str());
+    if (section_name == "schedule") continue;  // not flat keys: parse_schedule
     const toml::table* sec = section.as_table();
     if (!sec)
       throw InputError(fmt::format("case file: top-level key '{}' is not a section; keys live in sections "
@@ -237,7 +238,7 @@ void add_from_table(const toml::table& tbl, Given& given) {
                                            [&](const Entry& e) { return e.key.rfind(section_name + ".", 0) == 0; });
     if (!known_section)
       throw InputError(fmt::format("case file: unknown section [{}] (sections: case, material, gravity, geometry, "
-                                   "drive, pressure, fluidity, grid, initial, solver, output, check, series, limits)",
+                                   "drive, pressure, fluidity, grid, initial, solver, output, check, series, onset, limits, schedule)",
                                    section_name));
     for (auto&& [key, node] : *sec) {
       const std::string full = section_name + "." + std::string(key.str());
@@ -246,6 +247,96 @@ void add_from_table(const toml::table& tbl, Given& given) {
       given.emplace_back(k, convert(*k, node));
     }
   }
+}
+
+// [[schedule.stage]] tables and [schedule.stepwise] (docs/cases.md): the keys a stage sets are
+// checked against the scene in validate (check_schedule); here only their shape.
+CaseConfig::Schedule parse_schedule(const toml::node& node) {
+  CaseConfig::Schedule out;
+  const toml::table* sec = node.as_table();
+  if (!sec) throw InputError("case file: 'schedule' must be a section ([[schedule.stage]] tables, [schedule.stepwise])");
+  auto number = [](const toml::node& n, const std::string& what) {
+    if (auto v = number_of(n)) return *v;
+    throw InputError(fmt::format("{} must be a number", what));
+  };
+  for (auto&& [key, value] : *sec) {
+    const std::string k(key.str());
+    if (k == "stage") {
+      const toml::array* arr = value.as_array();
+      if (!arr || !arr->is_array_of_tables())
+        throw InputError("schedule.stage: write each stage as a [[schedule.stage]] table");
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        const toml::table& t = *arr->get(i)->as_table();
+        const std::string where = fmt::format("schedule.stage[{}]", i);
+        CaseConfig::Schedule::Stage st;
+        bool has_duration = false;
+        for (auto&& [sk, sv] : t) {
+          const std::string name(sk.str());
+          if (name == "name") {
+            if (!sv.is_string()) throw InputError(where + ".name must be a string");
+            st.name = *sv.value<std::string>();
+          } else if (name == "duration") {
+            st.duration = number(sv, where + ".duration (s)");
+            has_duration = true;
+          } else if (name == "until") {
+            if (!sv.is_string() || *sv.value<std::string>() != "steady")
+              throw InputError(where + ".until: the only choice is \"steady\" (the stage ends early once steady; "
+                                       "its duration is the cap)");
+            st.until_steady = true;
+          } else if (const toml::table* keys = sv.as_table()) {
+            // dotted keys: drive.omega0 = 0.02, pressure.P_top = { ramp_to = 240.7 }
+            for (auto&& [kk, kv] : *keys) {
+              CaseConfig::Schedule::Setting set;
+              set.key = name + "." + std::string(kk.str());
+              const std::string what = where + "." + set.key;
+              if (const toml::table* ramp = kv.as_table()) {
+                const toml::node* to = ramp->get("ramp_to");
+                if (!to || ramp->size() != 1)
+                  throw InputError(what + ": a table here is { ramp_to = value } (a linear ramp over the stage)");
+                set.value = number(*to, what + ".ramp_to");
+                set.ramp = true;
+              } else {
+                set.value = number(kv, what);
+              }
+              if (std::any_of(st.settings.begin(), st.settings.end(), [&](const auto& o) { return o.key == set.key; }))
+                throw InputError(what + ": set twice in one stage");
+              st.settings.push_back(set);
+            }
+          } else {
+            throw InputError(fmt::format("{}: unknown key '{}' (a stage has name, duration, until and the keys it sets, "
+                                         "e.g. drive.omega0 = 0.02)", where, name));
+          }
+        }
+        if (!has_duration) throw InputError(where + ": duration is required (s; the cap of an until = \"steady\" stage)");
+        if (st.name.empty()) st.name = fmt::format("stage {}", i + 1);
+        out.stages.push_back(std::move(st));
+      }
+    } else if (k == "stepwise") {
+      const toml::table* t = value.as_table();
+      if (!t) throw InputError("schedule.stepwise must be a table: [schedule.stepwise] with speed, travel, pause, count");
+      auto& w = out.stepwise;
+      bool got[4] = {false, false, false, false};
+      for (auto&& [sk, sv] : *t) {
+        const std::string name(sk.str());
+        const std::string what = "schedule.stepwise." + name;
+        if (name == "speed") w.speed = number(sv, what), got[0] = true;
+        else if (name == "travel") w.travel = number(sv, what + " (rad or m)"), got[1] = true;
+        else if (name == "pause") w.pause = number(sv, what + " (s)"), got[2] = true;
+        else if (name == "count") {
+          if (!sv.is_integer()) throw InputError(what + " must be an integer");
+          w.count = static_cast<long>(*sv.value<int64_t>());
+          got[3] = true;
+        } else
+          throw InputError(fmt::format("schedule.stepwise: unknown key '{}' (speed, travel, pause, count)", name));
+      }
+      if (!(got[0] && got[1] && got[2] && got[3]))
+        throw InputError("schedule.stepwise: speed, travel, pause and count are all required");
+      if (w.count < 1) throw InputError(fmt::format("schedule.stepwise.count = {}: must be at least 1", w.count));
+    } else {
+      throw InputError(fmt::format("schedule: unknown key '{}' ([[schedule.stage]] tables and [schedule.stepwise])", k));
+    }
+  }
+  return out;
 }
 
 // "key=value": the value in TOML syntax, or a bare word taken as a string.
@@ -261,6 +352,9 @@ std::pair<const Entry*, Value> parse_override(const std::string& kv) {
   trim(key);
   trim(val);
   const Entry* k = config_detail::find_entry(key);
+  if (!k && key.rfind("schedule.", 0) == 0)
+    throw InputError(fmt::format("--set {}: a schedule is written in the case file ([[schedule.stage]], [schedule.stepwise])",
+                                 shown(key)));
   if (!k) throw InputError(fmt::format("--set: unknown key '{}'", shown(key)));
   // one value on one line: what follows a line break would be parsed as more keys, and ignored
   if (std::any_of(val.begin(), val.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20 && ch != '\t'; }))
@@ -327,7 +421,7 @@ void finish(CaseConfig& c) {
 }
 
 // The configuration from given values; `name` is the default name (file stem; "" = the scene).
-CaseConfig build(const Given& given, const std::string& name) {
+CaseConfig build(const Given& given, const std::string& name, const CaseConfig::Schedule& schedule = {}) {
   std::string scene_text;
   for (const auto& [k, v] : given)
     if (k->key == "case.scene") scene_text = std::get<std::string>(v);
@@ -344,6 +438,7 @@ CaseConfig build(const Given& given, const std::string& name) {
     if (k->key != "case.scene") assign(c, *k, v);
     c.user_set.insert(k->key);
   }
+  c.schedule = schedule;
   finish(c);
   return c;
 }
@@ -432,7 +527,9 @@ CaseConfig load_case_text(const std::string& text, const std::string& name, cons
   Given given;
   add_from_table(tbl, given);
   for (const std::string& o : overrides) given.push_back(parse_override(o));
-  return build(given, name);
+  CaseConfig::Schedule schedule;
+  if (const toml::node* sch = tbl.get("schedule")) schedule = parse_schedule(*sch);
+  return build(given, name, schedule);
 }
 
 CaseConfig load_case_file(const std::string& path, const std::vector<std::string>& overrides) {
@@ -456,7 +553,7 @@ CaseConfig with_overrides(const CaseConfig& c, const std::vector<std::string>& o
     // another scene has other keys and defaults: rebuild from the keys that were set
     Given all = given_of(c);
     all.insert(all.end(), more.begin(), more.end());
-    return build(all, c.name);
+    return build(all, c.name, c.schedule);
   }
   // The same scene: patch the typed values (fields changed in code survive), then resolve the
   // "auto" keys again from the new values and check everything again.
@@ -478,6 +575,61 @@ double numeric_value(const CaseConfig& c, const std::string& key, const std::str
   if (const double* d = std::get_if<double>(&v)) return *d;
   if (const long* l = std::get_if<long>(&v)) return static_cast<double>(*l);
   throw InputError(fmt::format("{} = \"{}\": the key is not a number", what, key));
+}
+
+std::string schedule_speed_key(const CaseConfig& c) {
+  switch (c.scene) {
+    case SceneKind::planar_shear: return c.drive.kind == DriveKind::speed ? "drive.wall_speed" : "";
+    case SceneKind::annular: return c.drive.kind == DriveKind::speed ? "drive.inner_speed" : "";
+    case SceneKind::split_bottom: return "drive.omega0";
+    case SceneKind::chute: return "";
+  }
+  return "";
+}
+
+std::vector<std::string> schedule_keys(const CaseConfig& c) {
+  std::vector<std::string> keys;
+  switch (c.scene) {
+    case SceneKind::planar_shear:
+      keys.push_back(c.drive.kind == DriveKind::speed ? "drive.wall_speed" : "drive.wall_stress");
+      break;
+    case SceneKind::annular:
+      keys.push_back(c.drive.kind == DriveKind::speed ? "drive.inner_speed" : "drive.inner_torque");
+      break;
+    case SceneKind::chute: keys.push_back("geometry.theta_deg"); break;
+    case SceneKind::split_bottom: keys.push_back("drive.omega0"); break;
+  }
+  keys.push_back("pressure.P_top");
+  return keys;
+}
+
+double schedule_value(const CaseConfig& c, const std::string& key) { return numeric_value(c, key, "schedule key"); }
+
+CaseConfig with_schedule_values(const CaseConfig& c, const std::map<std::string, double>& values) {
+  CaseConfig out = c;
+  for (const auto& [key, v] : values) {
+    const Entry* k = config_detail::find_entry(key);
+    if (!k) throw std::logic_error("with_schedule_values: unknown key " + key);
+    k->bind.set(out, Value(v));
+  }
+  return out;
+}
+
+std::vector<CaseConfig::Schedule::Stage> schedule_stages(const CaseConfig& c) {
+  std::vector<CaseConfig::Schedule::Stage> out = c.schedule.stages;
+  const auto& w = c.schedule.stepwise;
+  const std::string key = schedule_speed_key(c);
+  for (long k = 1; k <= w.count && !key.empty(); ++k) {
+    out.push_back({fmt::format("step {}", k), w.travel / std::abs(w.speed), false, {{key, w.speed, false}}});
+    if (w.pause > 0.0) out.push_back({fmt::format("pause {}", k), w.pause, false, {{key, 0.0, false}}});
+  }
+  return out;
+}
+
+double schedule_duration(const CaseConfig& c) {
+  double t = 0.0;
+  for (const auto& st : schedule_stages(c)) t += st.duration;
+  return t;
 }
 
 namespace {
@@ -520,6 +672,30 @@ std::vector<CaseConfig> series_members(const CaseConfig& base) {
 
 namespace {
 
+std::string quoted(const std::string& s) { return config_detail::format_value(Value(s)); }
+
+// The schedule as the case file writes it (loads back to the same stages).
+std::string schedule_toml(const CaseConfig::Schedule& sch) {
+  if (sch.empty()) return {};
+  std::string out = "\n# The protocol: stages one after another from t = 0; a key set to a number is stepped to at the\n"
+                    "# stage start, { ramp_to = v } ramps linearly to v over the stage.\n";
+  for (const auto& st : sch.stages) {
+    out += fmt::format("\n[[schedule.stage]]\nname = {}\nduration = {}\n", quoted(st.name), config_detail::format_value(Value(st.duration)));
+    if (st.until_steady) out += "until = \"steady\"\n";
+    for (const auto& set : st.settings) {
+      const std::string v = config_detail::format_value(Value(set.value));
+      out += set.ramp ? fmt::format("{} = {{ ramp_to = {} }}\n", set.key, v) : fmt::format("{} = {}\n", set.key, v);
+    }
+  }
+  if (sch.stepwise.count > 0) {
+    const auto& w = sch.stepwise;
+    out += fmt::format("\n[schedule.stepwise]\nspeed = {}\ntravel = {}\npause = {}\ncount = {}\n",
+                       config_detail::format_value(Value(w.speed)), config_detail::format_value(Value(w.travel)),
+                       config_detail::format_value(Value(w.pause)), w.count);
+  }
+  return out;
+}
+
 std::string to_toml(const CaseConfig& c, bool resolved, const ResolvedValues& scene_values) {
   const std::string scene = to_string(c.scene);
   std::string out =
@@ -541,6 +717,7 @@ std::string to_toml(const CaseConfig& c, bool resolved, const ResolvedValues& sc
     out += fmt::format("{} = {}", k.key.substr(k.key.find('.') + 1), config_detail::format_value(v));
     out += resolved ? fmt::format("  # {}\n", c.user_set.count(k.key) ? "set" : "default") : "\n";
   }
+  out += schedule_toml(c.schedule);
   return out;
 }
 

@@ -33,7 +33,8 @@ const Names<DriveKind>& drive_names() {
 }
 const Names<InitialKind>& initial_names() {
   static const Names<InitialKind> n{
-      {InitialKind::automatic, "auto"}, {InitialKind::estimate, "estimate"}, {InitialKind::uniform, "uniform"}};
+      {InitialKind::automatic, "auto"}, {InitialKind::estimate, "estimate"}, {InitialKind::uniform, "uniform"},
+      {InitialKind::file, "file"}};
   return n;
 }
 const Names<SteadyMethod>& steady_method_names() {
@@ -265,10 +266,23 @@ std::vector<Entry> make_schema() {
 
       {"initial.kind", Type::string, std::string("auto"), "",
        "initial state (the start of a transient, the first guess of a steady solve): estimate = local-rheology "
-       "estimate with a floor; uniform = g = initial.g everywhere; auto = estimate for steady, uniform for transients",
-       {}, {"auto", "estimate", "uniform"}, {}, choice(FIELD(initial.kind), initial_names())},
+       "estimate with a floor; uniform = g = initial.g everywhere; auto = estimate for steady, uniform for transients; "
+       "file = the state of an earlier result (initial.file), carried to this grid if it has another",
+       {}, {"auto", "estimate", "uniform", "file"}, {}, choice(FIELD(initial.kind), initial_names())},
       {"initial.g", Type::number_or_auto, autov, "1/s",
        "uniform initial fluidity; auto: 1e-3 times the nominal fluidity of the drive", {}, {}, {}, initial_g()},
+      {"initial.file", Type::string, std::string(""), "",
+       "initial.kind = file: the HDF5 result or checkpoint (<dir>.checkpoint.h5) to start from; a relative path is taken "
+       "from the working directory", {}, {}, {}, text(FIELD(initial.file))},
+      {"initial.snapshot", Type::integer, -1L, "",
+       "initial.kind = file: which state of the file: -1 = the final fields, k >= 0 = snapshot k of /series", {}, {}, {},
+       integer(FIELD(initial.snapshot))},
+      {"initial.time", Type::number, nan_, "s",
+       "initial.kind = file: the snapshot nearest to this time instead of initial.snapshot (nan: by initial.snapshot)", {},
+       {}, {}, number(FIELD(initial.time))},
+      {"initial.resume", Type::boolean, false, "",
+       "initial.kind = file: continue at the time of that state (a restart of a transient, its schedule included) "
+       "instead of starting at t = 0", {}, {}, {}, boolean(FIELD(initial.resume))},
 
       {"solver.rtol", Type::number, 1e-6, "",
        "IDA error tolerance: relative on g (absolute on ln g) and on w relative to the wall speed", {}, {}, {},
@@ -320,6 +334,11 @@ std::vector<Entry> make_schema() {
        boolean(FIELD(output.local_solution))},
       {"output.snapshots", Type::boolean, true, "", "write field snapshots of transient runs at the output times", {}, {}, {},
        boolean(FIELD(output.snapshots))},
+      {"output.checkpoint_s", Type::number, 0.0, "s",
+       "a transient writes its state to <output dir>.checkpoint.h5 every this many seconds of wall time (0: never); "
+       "initial.kind = file with initial.resume = true continues from it", {}, {}, {}, number(FIELD(output.checkpoint_s))},
+      {"output.checkpoint_steps", Type::integer, 0L, "",
+       "... and every this many IDA steps (0: never)", {}, {}, {}, integer(FIELD(output.checkpoint_steps))},
       {"check.max_dw_forms", Type::number, nan_, "",
        "ngf check: a bound on max |w_dynamic - w_reduced| / w_wall, asserted when set (physics: the forms differ at "
        "second order, so it is no numerical error; nan: reported, not asserted)", {}, {}, {},

@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 #include <fmt/format.h>
 #include <limits>
+#include <map>
 #include <numbers>
 
 #include "ngf/errors.hpp"
@@ -56,7 +57,8 @@ void length(const char* key, double v) {
 // Keys whose nan means "not set" (the drive value of the other drive kind); check_drive rules.
 bool nan_means_unset(const std::string& key) {
   return key == "drive.wall_stress" || key == "drive.inner_torque" || key == "drive.wall_speed" ||
-         key == "drive.inner_speed" || key == "check.max_dw_forms" || key == "check.max_dg_forms";
+         key == "drive.inner_speed" || key == "check.max_dw_forms" || key == "check.max_dg_forms" ||
+         key == "initial.time";
 }
 
 // Every number the scene uses is a number and finite, whatever the key and the mode, before any
@@ -264,7 +266,13 @@ void check_outputs(const CaseConfig& c) {
   require(static_cast<long>(s.output_times.size()) <= lim.max_outputs,
           fmt::format("solver.output_times: {} times; at most limits.max_outputs = {}", s.output_times.size(), lim.max_outputs));
   if (c.mode == Mode::steady) return;  // no time series
-  const double times = listed ? s.output_times.size() + 1.0 : s.n_out + 1.0;  // and t = 0 or the final state
+  // and t = 0 or the final state; with a schedule, each stage's log-spaced times and its two ends
+  const double stages = static_cast<double>(schedule_stages(c).size());
+  const double times = listed ? s.output_times.size() + 1.0 + 2.0 * stages
+                              : (stages > 0 ? stages * (s.n_out + 2.0) : s.n_out + 1.0);
+  require(stages == 0 || times <= static_cast<double>(lim.max_outputs),
+          fmt::format("the schedule's {} stages with solver.n_out = {} give {:.0f} output times; at most limits.max_outputs "
+                      "= {}: lower solver.n_out or list solver.output_times", stages, s.n_out, times, lim.max_outputs));
   const double cells = is_2d(c.scene) ? static_cast<double>(c.grid.nr) * c.grid.nz : c.grid.n;
   const double per_time = (c.output.snapshots ? 2.0 * cells : 0.0) + 10.0;  // fields, scalars and the time
   const double mb = times * per_time * 8.0 / 1e6;
@@ -355,6 +363,91 @@ void check_check(const CaseConfig& c) {
 }
 
 // A series sweeps one numeric key the scene uses; every member must itself be a valid case.
+// The schedule: a transient mode, keys the scene's drive takes, values it can hold (a speed or
+// stress may be 0 in a stage: the drive off), durations, and a fluidity decay over a stage with the
+// drive off that stays within double range (ln g falls by mu_s t / t0 with no shear).
+void check_schedule(const CaseConfig& c) {
+  const auto stages = schedule_stages(c);
+  if (stages.empty()) return;
+  require(c.mode != Mode::steady, "schedule: a protocol runs in time: set case.mode = \"transient\" or "
+                                  "\"transient-to-steady\" (the last stage then runs until steady, its duration the cap)");
+  require(stages.size() <= 100000, fmt::format("schedule: {} stages; at most 100000", stages.size()));
+  const auto& w = c.schedule.stepwise;
+  if (w.count > 0) {
+    const std::string key = schedule_speed_key(c);
+    require(!key.empty(), fmt::format("schedule.stepwise: scene '{}' with drive.kind = \"{}\" has no speed drive to step "
+                                      "(list [[schedule.stage]] tables instead)", to_string(c.scene), to_string(c.drive.kind)));
+    require(std::isfinite(w.speed) && w.speed != 0.0 && std::abs(w.speed) <= 1e6,
+            fmt::format("schedule.stepwise.speed = {}: must be non-zero, at most 1e6 in magnitude ({})", w.speed, key));
+    require(std::isfinite(w.travel) && w.travel > 0.0,
+            fmt::format("schedule.stepwise.travel = {}: must be positive (the rotation in rad or displacement in m of a step)", w.travel));
+    require(std::isfinite(w.pause) && w.pause >= 0.0, fmt::format("schedule.stepwise.pause = {}: must be >= 0 s", w.pause));
+    require(w.count <= 10000, fmt::format("schedule.stepwise.count = {}: at most 10000", w.count));
+  }
+  const auto keys = schedule_keys(c);
+  std::map<std::string, double> value;
+  for (const auto& k : keys) value[k] = schedule_value(c, k);
+  const bool weight = normal_gravity(c) > 0.0 && c.material.drho > 0.0;
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    const auto& st = stages[i];
+    const std::string where = fmt::format("schedule stage {} ('{}')", i + 1, st.name);
+    require(std::isfinite(st.duration) && st.duration > 0.0,
+            fmt::format("{}: duration = {}: must be a positive number of seconds", where, st.duration));
+    require(st.duration >= 1e-12 * c.material.t0,
+            fmt::format("{}: duration = {} s is shorter than 1e-12 material.t0, where nothing happens", where, st.duration));
+    for (const auto& set : st.settings) {
+      const std::string what = fmt::format("{}: {} = {}", where, set.key, set.value);
+      require(std::find(keys.begin(), keys.end(), set.key) != keys.end(),
+              fmt::format("{}: a schedule of scene '{}' (drive.kind = \"{}\") sets {}", where, to_string(c.scene),
+                          to_string(c.drive.kind), fmt::join(keys, ", ")));
+      require(std::isfinite(set.value), what + ": must be finite");
+      if (set.key == "pressure.P_top") {
+        require(set.value >= 0.0, what + ": must be >= 0 Pa");
+        require(set.value > 0.0 || weight, what + ": the pressure would vanish everywhere (no weight in this case)");
+      } else if (set.key == "geometry.theta_deg") {
+        require(set.value > 0.0 && set.value < 90.0, what + ": must lie in (0, 90)");
+      } else if (set.key == "drive.wall_stress" || set.key == "drive.inner_torque") {
+        require(std::abs(set.value) <= 1e12, what + ": at most 1e12 in magnitude");
+      } else {
+        require(std::abs(set.value) <= 1e6, what + ": at most 1e6 in magnitude (the inertial number would overflow)");
+      }
+      value[set.key] = set.value;
+    }
+    // the drive off: g decays as exp(-mu_s t / t0); ln g must stay far above the double range's -745
+    const std::string drive = keys.front();
+    if (drive != "geometry.theta_deg" && value[drive] == 0.0) {
+      const double decades = c.material.mu_s * st.duration / c.material.t0 / std::log(10.0);
+      require(decades <= 250.0,
+              fmt::format("{}: with {} = 0 for {} s the fluidity decays by exp(-mu_s t / t0), {:.0f} decades, beyond what a "
+                          "double holds (at most 250): shorten the stage", where, drive, st.duration, decades));
+    }
+  }
+  const double total = schedule_duration(c);
+  if (!c.auto_keys.count("solver.t_end"))
+    require(std::abs(c.solver.t_end - total) <= 1e-12 * total,
+            fmt::format("solver.t_end = {} s: with a schedule the run ends with its last stage, at {} s: leave solver.t_end "
+                        "auto", c.solver.t_end, total));
+}
+
+void check_initial(const CaseConfig& c) {
+  const auto& in = c.initial;
+  if (in.kind != InitialKind::file) {
+    require(in.file.empty(), fmt::format("initial.file = \"{}\" is set but initial.kind = \"{}\" (set initial.kind = \"file\")",
+                                         in.file, name_of(initial_names(), in.kind)));
+    require(in.snapshot == -1 && std::isnan(in.time) && !in.resume,
+            "initial.snapshot, initial.time and initial.resume are for initial.kind = \"file\"");
+    return;
+  }
+  require(!in.file.empty(), "initial.kind = \"file\": set initial.file to an HDF5 result or checkpoint");
+  require(in.file.size() <= 4096, "initial.file: longer than 4096 characters");
+  require(in.snapshot >= -1, fmt::format("initial.snapshot = {}: -1 (the final fields) or a snapshot index >= 0", in.snapshot));
+  require(std::isnan(in.time) || (std::isfinite(in.time) && in.time >= 0.0),
+          fmt::format("initial.time = {}: must be >= 0 s (or nan: by initial.snapshot)", in.time));
+  require(std::isnan(in.time) || in.snapshot == -1, "initial.time and initial.snapshot both set: give one of them");
+  require(!in.resume || c.mode != Mode::steady,
+          "initial.resume = true continues a transient at the time of the file's state: case.mode is \"steady\"");
+}
+
 void check_series(const CaseConfig& c) {
   if (!c.is_series()) return;
   const std::string& key = c.series.key;
@@ -413,7 +506,7 @@ void resolve_auto(CaseConfig& c) {
   const Material& m = c.material;
   // the weight of half a particle layer, in the order of operations the scenes have always used
   if (is_auto("pressure.P_min")) c.pressure.P_min = 0.5 * m.phi * m.drho * normal_gravity(c) * m.d;
-  if (is_auto("solver.t_end")) c.solver.t_end = 1e4 * m.t0;
+  if (is_auto("solver.t_end")) c.solver.t_end = c.schedule.empty() ? 1e4 * m.t0 : schedule_duration(c);
   if (is_auto("geometry.split_width")) c.geometry.split_width = m.d;
   // A wall driven by a stress or torque has no speed: the default speed is unset (nan) then, so
   // that the resolved case, where every key is set, loads back; it returns with drive.kind = speed.
@@ -447,6 +540,12 @@ void validate(const CaseConfig& c) {
   check_check(c);
   check_series(c);
   check_onset(c);
+  check_schedule(c);
+  check_initial(c);
+  require(std::isfinite(c.output.checkpoint_s) && c.output.checkpoint_s >= 0.0,
+          fmt::format("output.checkpoint_s = {}: must be >= 0 s (0: no checkpoints)", c.output.checkpoint_s));
+  require(c.output.checkpoint_steps >= 0,
+          fmt::format("output.checkpoint_steps = {}: must be >= 0 (0: no checkpoints)", c.output.checkpoint_steps));
 }
 
 }  // namespace ngf::config_detail

@@ -243,6 +243,9 @@ void validate(const std::string& path, const ResultData& d) {
   }
   check_names(d.fields, "/fields");
   check_names(d.local, "/local");
+  check_names(d.stages, "/stages");
+  for (const auto& f : d.stages)
+    if (f.values.size() != d.stages.front().values.size()) bad("/stages/" + f.name + " differs in length from the others");
   check_names(d.series_scalars, "/series");
   check_names(d.series_fields, "/series");
 
@@ -287,6 +290,11 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
   };
   field_group("fields", d.fields);
   if (!d.local.empty()) field_group("local", d.local);
+  if (!d.stages.empty()) {
+    Group g = w.create_group(file, "stages");
+    for (const auto& f : d.stages) w.double_dataset(g.get(), "/stages", f.name, vec(f.values), f.values.data(), f.unit);
+    g.close(w.path(), "group /stages");
+  }
 
   if (!d.times.empty()) {
     const hsize_t nt = d.times.size();

@@ -43,8 +43,35 @@ namespace ngf {
 AntiPlaneModel::AntiPlaneModel(ModelSpec spec)
     : spec_(std::move(spec)), grid_(spec_.geometry, spec_.x_axis, spec_.y_axis) {
   validate();
-  wbc_ = grid_.flatten(spec_.w_bc);
   gbc_ = grid_.flatten(spec_.g_bc);
+  derive_loads();
+}
+
+void AntiPlaneModel::set_loads(const ModelSpec& s) {
+  auto same_kinds = [](const BoundaryData<VelocityBC>& a, const BoundaryData<VelocityBC>& b) {
+    for (Boundary side : all_boundaries) {
+      if (a[side].size() != b[side].size()) return false;
+      for (std::size_t k = 0; k < a[side].size(); ++k)
+        if (a[side][k].kind != b[side][k].kind) return false;
+    }
+    return true;
+  };
+  if (!same_kinds(spec_.w_bc, s.w_bc) || s.P.size() != spec_.P.size() || s.body_force.size() != spec_.body_force.size())
+    throw std::logic_error("AntiPlaneModel::set_loads: the loads of another grid or other kinds of wall conditions");
+  for (std::size_t c = 0; c < s.P.size(); ++c)
+    if (!(s.P[c] > 0.0) || !std::isfinite(s.P[c]))
+      throw InputError("pressure must be positive in every cell (cell " + std::to_string(c) + " has P = " +
+                       std::to_string(s.P[c]) + " Pa)");
+  spec_.w_bc = s.w_bc;
+  spec_.P = s.P;
+  spec_.body_force = s.body_force;
+  derive_loads();
+}
+
+// What the residual takes from the wall values and the pressure: the per-face conditions, the
+// rate pressure max(P, P_min), the stress weights and the face pressures.
+void AntiPlaneModel::derive_loads() {
+  wbc_ = grid_.flatten(spec_.w_bc);
   const int nc = cells();
   P_eff_.resize(nc);
   s_.resize(nc);

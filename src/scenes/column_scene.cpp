@@ -94,6 +94,19 @@ double ColumnScene::P_drive_wall() const {
   return c_.pressure.P_top + m.phi * m.drho * layout_.G_n * depth;
 }
 
+// The walls, the pressure and the body force at the cell centres (depth measured from the high end).
+void ColumnScene::set_loads(ModelSpec& s) const {
+  const Material& m = c_.material;
+  s.w_bc.x_lo = {layout_.w_lo};
+  s.w_bc.x_hi = {layout_.w_hi};
+  const Axis axis(s.x_axis);
+  const int n = axis.n();
+  s.P.resize(n);
+  for (int i = 0; i < n; ++i) s.P[i] = c_.pressure.P_top + m.phi * m.drho * layout_.G_n * (layout_.hi - axis.centres()[i]);
+  s.body_force.clear();
+  if (layout_.body_force != 0.0) s.body_force.assign(n, layout_.body_force);
+}
+
 SceneGrid ColumnScene::specify(const GridSize& g, Form form) const {
   SceneGrid out;
   out.size = g;
@@ -104,16 +117,10 @@ SceneGrid ColumnScene::specify(const GridSize& g, Form form) const {
   s.material = m;
   s.form = form;
   s.mu_eps = c_.solver.mu_eps;
-  s.w_bc.x_lo = {layout_.w_lo};
-  s.w_bc.x_hi = {layout_.w_hi};
   s.g_bc.x_lo = {layout_.g_lo};
   s.g_bc.x_hi = {layout_.g_hi};
-  // pressure and body force at the cell centres; depth is measured from the high end
-  const Axis axis(s.x_axis);
-  const int n = axis.n();
-  s.P.resize(n);
-  for (int i = 0; i < n; ++i) s.P[i] = c_.pressure.P_top + m.phi * m.drho * layout_.G_n * (layout_.hi - axis.centres()[i]);
-  if (layout_.body_force != 0.0) s.body_force.assign(n, layout_.body_force);
+  set_loads(s);
+  const int n = g.nx;
   s.P_min = c_.pressure.P_min;
   s.floor_everywhere = c_.pressure.floor == PressureFloor::full;
 
@@ -235,16 +242,34 @@ ColumnScene::WallScalars ColumnScene::wall_scalars(const AntiPlaneModel& m, cons
   return d;
 }
 
-// The driving wall speed, else the largest speed in the layer.
+// The driving wall speed, else the case's wall speed (a schedule's pause: the model's wall is at
+// rest), else the largest speed in the layer, else (all at rest) the model's velocity scale.
 double ColumnScene::w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const {
   const VelocityBC& lo = m.spec().w_bc.x_lo[0];
   const VelocityBC& hi = m.spec().w_bc.x_hi[0];
   if (lo.kind == VelocityBC::velocity && lo.value != 0.0) return lo.value;
   if (hi.kind == VelocityBC::velocity && hi.value != 0.0) return hi.value;
+  if (layout_.w_lo.kind == VelocityBC::velocity && layout_.w_lo.value != 0.0) return layout_.w_lo.value;
+  if (layout_.w_hi.kind == VelocityBC::velocity && layout_.w_hi.value != 0.0) return layout_.w_hi.value;
   double w = 0.0;
   for (int i = 0; i < m.cells(); ++i)
     if (std::abs(y[AntiPlaneModel::iw(i)]) > std::abs(w)) w = y[AntiPlaneModel::iw(i)];
-  return w;
+  return w != 0.0 ? w : m.spec().w_scale;
+}
+
+// The reported wall's prescribed velocity, or (a traction wall) the velocity extrapolated to it
+// linearly from the two cells next to it.
+double ColumnScene::drive_velocity(const AntiPlaneModel& m, const double* y) const {
+  const int side = layout_.drive_side;
+  const VelocityBC& b = side == 0 ? m.spec().w_bc.x_lo[0] : m.spec().w_bc.x_hi[0];
+  if (b.kind == VelocityBC::velocity) return b.value;
+  const Axis& ax = m.x_axis();
+  const int n = ax.n();
+  const int i0 = side == 0 ? 0 : n - 1, i1 = side == 0 ? 1 : n - 2;
+  const double xw = side == 0 ? ax.lo() : ax.hi();
+  const double x0 = ax.centres()[i0], x1 = ax.centres()[i1];
+  const double w0 = y[AntiPlaneModel::iw(i0)], w1 = y[AntiPlaneModel::iw(i1)];
+  return w0 + (w0 - w1) * (xw - x0) / (x0 - x1);
 }
 
 std::vector<NamedScalar> ColumnScene::series_scalars(const AntiPlaneModel& m, const double* y) const {

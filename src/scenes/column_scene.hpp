@@ -37,10 +37,12 @@ class ColumnScene : public Scene {
   GridSize grid() const override { return {c_.grid.n, 0}; }
   std::optional<GridSize> coarser(const GridSize& g) const override;
   SceneGrid specify(const GridSize& g, Form form) const override;
+  void set_loads(ModelSpec& s) const override;
   void add_first_guess(SceneGrid& s) const override;
   std::string w_name() const override { return layout_.w_name; }
   std::string w_unit() const override { return layout_.w_unit; }
   double w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const override;
+  double drive_velocity(const AntiPlaneModel& m, const double* y) const override;
   std::vector<NamedScalar> series_scalars(const AntiPlaneModel& m, const double* y) const override;
   void report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx,
               nlohmann::json& summary, ResultData& data) const override;

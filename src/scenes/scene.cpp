@@ -28,7 +28,9 @@ bool Scene::uniform_start() const {
   switch (c_.initial.kind) {
     case InitialKind::uniform: return true;
     case InitialKind::estimate: return false;
-    case InitialKind::automatic: return c_.mode != Mode::steady;
+    case InitialKind::automatic:
+    case InitialKind::file:  // (the Simulation starts from the file's state; this is the fallback guess)
+      return c_.mode != Mode::steady;
   }
   return false;
 }

@@ -51,10 +51,13 @@ class SplitBottom final : public Scene {
     return GridSize{g.nx / 2, g.ny / 2};
   }
   SceneGrid specify(const GridSize& g, Form form) const override;
+  void set_loads(ModelSpec& s) const override;
   void add_first_guess(SceneGrid& s) const override;
   std::string w_name() const override { return "omega"; }
   std::string w_unit() const override { return "rad/s"; }
   double w_wall(const AntiPlaneModel&, const std::vector<double>&) const override { return c_.drive.omega0; }
+  // the shaft and the disk rotate at the drive's omega0 of the moment
+  double drive_velocity(const AntiPlaneModel& m, const double*) const override { return m.spec().w_bc.x_lo[0].value; }
   std::vector<NamedScalar> series_scalars(const AntiPlaneModel& m, const double* y) const override;
   void report(const AntiPlaneModel& m, const std::vector<double>& y, const ReportContext& ctx, nlohmann::json& s,
               ResultData& data) const override;
@@ -107,20 +110,9 @@ SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   // the product in 64 bits: two unknowns per cell are indexed in int (config bounds the cells)
   if (static_cast<long long>(nx) * ny > std::numeric_limits<int>::max() / 2)
     throw InputError(fmt::format("grid.nr x grid.nz = {} x {}: too many cells to index", nx, ny));
-  const int n = nx * ny;
-  s.P.resize(n);
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) s.P[i + nx * j] = c_.pressure.P_top + m.phi * m.drho * c_.G * (geo.H - ay.centres()[j]);
   s.P_min = c_.pressure.P_min;
   s.floor_everywhere = c_.pressure.floor == PressureFloor::full;
-  s.w_bc.x_lo.assign(ny, {VelocityBC::velocity, omega0});  // shaft
-  s.w_bc.x_hi.assign(ny, {VelocityBC::velocity, 0.0});     // outer wall
-  s.w_bc.y_hi.assign(nx, {VelocityBC::free, 0.0});         // free surface or frictionless plate
-  const bool smooth = geo.split_profile == SplitProfile::smooth;
-  s.w_bc.y_lo.resize(nx);
-  for (int i = 0; i < nx; ++i)
-    s.w_bc.y_lo[i] = {VelocityBC::velocity,
-                      bottom_speed(ax.faces()[i], ax.faces()[i + 1], geo.R_S, geo.split_width, omega0, smooth)};
+  set_loads(s);
   s.g_bc.x_lo.assign(ny, {});
   s.g_bc.x_hi.assign(ny, {});
   s.g_bc.y_lo.assign(nx, {});
@@ -130,6 +122,27 @@ SceneGrid SplitBottom::specify(const GridSize& g, Form form) const {
   // Nominal fluidity: a band of a few grains shearing at omega0 R_S over its width, at mu ~ mu_s.
   out.g_nominal = std::abs(omega0) * geo.R_S / (10.0 * m.d) / m.mu_s;
   return out;
+}
+
+// The wall speeds (shaft and disk at omega0, the ring and the outer wall still, a free or
+// frictionless top) and the pressure P_top + phi drho G (H - z) on the axes of `s`.
+void SplitBottom::set_loads(ModelSpec& s) const {
+  const auto& geo = c_.geometry;
+  const Material& m = c_.material;
+  const double omega0 = c_.drive.omega0;
+  const Axis ax(s.x_axis), ay(*s.y_axis);
+  const int nx = ax.n(), ny = ay.n();
+  s.P.resize(static_cast<std::size_t>(nx) * ny);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) s.P[i + nx * j] = c_.pressure.P_top + m.phi * m.drho * c_.G * (geo.H - ay.centres()[j]);
+  s.w_bc.x_lo.assign(ny, {VelocityBC::velocity, omega0});  // shaft
+  s.w_bc.x_hi.assign(ny, {VelocityBC::velocity, 0.0});     // outer wall
+  s.w_bc.y_hi.assign(nx, {VelocityBC::free, 0.0});         // free surface or frictionless plate
+  const bool smooth = geo.split_profile == SplitProfile::smooth;
+  s.w_bc.y_lo.resize(nx);
+  for (int i = 0; i < nx; ++i)
+    s.w_bc.y_lo[i] = {VelocityBC::velocity,
+                      bottom_speed(ax.faces()[i], ax.faces()[i + 1], geo.R_S, geo.split_width, omega0, smooth)};
 }
 
 void SplitBottom::add_first_guess(SceneGrid& out) const {
@@ -174,7 +187,9 @@ SplitBottom::Diag SplitBottom::diagnose(const AntiPlaneModel& m, const double* y
     d.torque_drive += f * t;
     d.torque_still += (1.0 - f) * t;
   }
-  d.imbalance = (d.torque_drive + d.torque_still) / std::abs(d.torque_drive);
+  // (a cell at rest, a schedule's pause: no torque at all, and no imbalance either)
+  const double scale = std::max(std::abs(d.torque_drive), std::abs(d.torque_still));
+  d.imbalance = scale > 0.0 ? (d.torque_drive + d.torque_still) / std::abs(d.torque_drive) : 0.0;
   for (int c = 0; c < m.cells(); ++c) d.max_g = std::max(d.max_g, std::exp(y[AntiPlaneModel::iu(c)]));
   if (!band) return d;
   const auto& rc = m.x_axis().centres();

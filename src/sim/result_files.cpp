@@ -35,9 +35,14 @@ std::string with_run_id(const std::string& resolved_case, const std::string& run
 void write_xdmf_beside(const ResultData& d, const std::string& name, const std::string& base) {
   XdmfGrid2D x;
   x.h5_file = name + ".h5";
-  for (const auto& f : d.grid) {
-    if (f.name == "r_faces") x.x_faces = f.values;
-    if (f.name == "z_faces") x.y_faces = f.values;
+  if (d.field_shape.empty()) {  // 1D: a column one cell wide
+    const auto c = d.string_attrs.find("coordinate");
+    set_column(x, d.faces, c != d.string_attrs.end() ? c->second : "x");
+  } else {
+    for (const auto& f : d.grid) {
+      if (f.name == "r_faces") x.x_faces = f.values;
+      if (f.name == "z_faces") x.y_faces = f.values;
+    }
   }
   for (const auto& f : d.fields) x.cell_fields.push_back("/fields/" + f.name);
   for (const auto& f : d.series_fields) x.series_fields.push_back("/series/" + f.name);
@@ -61,7 +66,7 @@ void write_result(RunResult& r, const std::string& name, const std::string& dir,
     write_text_atomic(base + ".resolved.toml", r.resolved_case);
     slow_output_hook();
     write_hdf5(base + ".h5", r.data);
-    if (!r.data.field_shape.empty()) {  // 2D: an XDMF file beside it for ParaView
+    if (!r.data.field_shape.empty() || !r.data.faces.empty()) {  // an XDMF file beside it for ParaView
       slow_output_hook();
       write_xdmf_beside(r.data, name, base);
     }

@@ -153,6 +153,18 @@ void Simulation::setup() {
   arrest_log_g_ = std::min(arrest_log_g_, max_log_g(y0_.data(), model_->size()) - std::log(1e3));
   const double a = arrest_log_g_;
   kopt_.collapsed = [a](const std::vector<double>& yy) { return max_log_g(yy.data(), static_cast<long>(yy.size())) < a; };
+  if (progress_ && c_.mode == Mode::steady) {
+    // a steady solve on a large grid: the level and residual evaluations of its Newton iterations
+    auto sp = steady_progress_ = std::make_shared<SteadyProgress>();
+    kopt_.on_residual = [sp](const double* F, long n) {
+      ++sp->evals;
+      if (!sp->line.due()) return;
+      double m = 0.0;
+      for (long k = 0; k < n; ++k) m = std::max(m, std::abs(F[k]));
+      sp->line.show(fmt::format("ngf: steady solve, level {} ({}), {} residual evaluations, max |F| {:.2e}, {:.1f} s",
+                                sp->level, sp->levels, sp->evals, m, sp->line.elapsed()));
+    };
+  }
   set_up_ = true;
 }
 
@@ -182,6 +194,10 @@ Simulation::Sequenced Simulation::steady_sequenced(const GridSize& g, Form form,
   // does, so 1D stays exact.
   KinsolOptions kopt = kopt_;
   if (!coarse_path.empty() && g.two_d()) kopt.max_setup_calls = kSequencedSetupCalls;
+  if (steady_progress_) {
+    steady_progress_->level = g.name();
+    steady_progress_->levels = coarse_path.empty() ? "coarsest" : "from the coarser level";
+  }
   out.r = finish_level(model, start, sg, kopt, c_.material.t0, coarse_path, coarse_stats, out.path);
   return out;
 }
@@ -230,6 +246,10 @@ void Simulation::solve_steady() {
   }
   y_ = r.y;
   kin_stats_ = r.stats;
+  if (steady_progress_)
+    steady_progress_->line.show(fmt::format("ngf: steady solve done on {}, {} residual evaluations, {:.1f} s",
+                                            grid_->size.name(), steady_progress_->evals, steady_progress_->line.elapsed()),
+                                true);
   // (above the onset of a stress-fixed scene a converged state is the flow, however weak)
   if (!(grid_->onset_lambda > 0.0) && max_log_g(y_.data(), model_->size()) < arrest_log_g_)
     throw SolverError("the steady solve landed on g = 0 (no flow): max g is below solver.arrest_ratio times "
@@ -239,15 +259,42 @@ void Simulation::solve_steady() {
   state_ = EndState::steady;
 }
 
+namespace {
+
+// Output times of stage [t, end) of a run: the listed solver.output_times inside it, or (a
+// scheduled run without them) n_out log-spaced times after the stage's start, up to its end; the
+// start and the end are recorded in any case (as the stage's first and last entries).
+std::vector<double> stage_outputs(const CaseConfig& c, const IdaOptions& iopt, bool scheduled, double stage_start,
+                                  double t, double end) {
+  std::vector<double> out;
+  if (!scheduled || !c.solver.output_times.empty()) {
+    for (double to : iopt.output_times)
+      if (to > t && to < end) out.push_back(to);
+    return out;
+  }
+  const double d = end - stage_start;
+  const long n = c.solver.n_out;
+  const double first = std::min(1e-3 * c.material.t0, d / n);
+  for (long k = 0; k + 1 < n; ++k) {
+    const double to = stage_start + first * std::pow(d / first, static_cast<double>(k) / (n - 1));
+    if (to > t && to < end) out.push_back(to);
+  }
+  return out;
+}
+
+}  // namespace
+
 void Simulation::solve_transient() {
   const IdaOptions iopt = ida_options(c_);
+  protocol_ = std::make_unique<Protocol>(c_);
+  loads_ = std::make_unique<ProtocolLoads>(c_, *protocol_, *model_);
+  const ScheduledSystem sys(*model_, *loads_);
+  const auto& stages = protocol_->stages();
   // the observers keep a pointer to the loop until the result is collected
-  loop_ = std::make_unique<TimeLoop>(TimeLoop{*model_, *scene_, c_.material.t0, iopt.t_end});
-  auto arrest = std::make_shared<ArrestGuard>(arrest_log_g_);
-  auto detector = std::make_shared<SteadyDetector>(c_.solver.ss_tol);
-  std::vector<std::shared_ptr<Observer>> obs{arrest};
-  if (c_.mode == Mode::transient_to_steady) obs.push_back(detector);
-  obs.push_back(std::make_shared<SeriesRecorder>());
+  loop_ = std::make_unique<TimeLoop>(TimeLoop{*model_, &loads_->scene(), c_.material.t0, protocol_->end()});
+  loop_->scheduled = protocol_->scheduled();
+  loop_->stages = stages.size();
+  std::vector<std::shared_ptr<Observer>> obs{std::make_shared<SeriesRecorder>()};
   if (c_.output.snapshots) obs.push_back(std::make_shared<SnapshotRecorder>());
   if (progress_) obs.push_back(std::make_shared<ProgressReporter>());
   obs.insert(obs.end(), observers_.begin(), observers_.end());
@@ -257,62 +304,207 @@ void Simulation::solve_transient() {
   // even at a step w meets momentum balance only to IDA's Newton tolerance; where a wall flux rests
   // on a tiny velocity difference (a thin wall cell, a layer starting from rest) either error is a
   // large one in the wall stress. Every state the observers record is therefore made consistent:
-  // w solved from momentum balance for the g of that state (linear in w, one tridiagonal solve in 1D).
+  // w solved from momentum balance for the g of that state (linear in w, one tridiagonal solve in 1D),
+  // with the loads of its moment.
   std::vector<double> yc;
-  auto consistent = [&](const double* y) {
+  auto consistent = [&](double t, const double* y) {
+    loads_->at(t);
     yc.assign(y, y + model_->size());
     model_->solve_momentum(yc.data());
     return yc.data();
   };
-  auto on_output = [&](double t, const double* y, const double* yp) {
-    const double* ys = consistent(y);
+  // The travel of the driving wall, its velocity integrated by the trapezoidal rule over IDA's
+  // steps (exact for a prescribed speed: it is linear within a stage, and no step crosses one).
+  double travel = travel_start_, t_prev = t_begin_, v_prev = 0.0;
+  auto drive_velocity = [&](double t, const double* y) {
+    loads_->at(t);
+    return loads_->scene().drive_velocity(*model_, y);
+  };
+  auto record = [&](Entry kind, double t, const double* y, const double* yp) {
+    const double* ys = consistent(t, y);
+    loop_->entry = kind;
+    loop_->travel = travel + 0.5 * (v_prev + drive_velocity(t, ys)) * (t - t_prev);
+    loop_->drive = loads_->values();
+    loop_->scene = &loads_->scene();
     for (auto& o : observers_) o->at_output(t, ys, yp);
   };
-  auto monitor = [&](double t, const double* y, const double* yp) {
-    bool stop = false;
-    for (auto& o : observers_) stop = o->after_step(t, y, yp) || stop;
-    return stop;
-  };
-  const IdaResult r = integrate(*model_, y0_, iopt, on_output, monitor);
-  consistent(r.y.data());
-  for (auto& o : observers_) o->end(r.t, yc.data(), r.yp.data());
-  ida_stats_ = r.stats;
+
+  IdaSession session(sys, iopt);
+  std::vector<double> y = y0_;
+  double t = t_begin_;
+  bool arrested = false, steady = false, user_stop = false;
+  stage_report_ = nlohmann::json::array();
+  std::vector<double> st_start, st_end, st_steady, st_reason;
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto last_checkpoint = wall_start;
+  long steps = 0;
+  // A resumed run starts in the stage and at the stage start its checkpoint recorded; a stage that
+  // ends early (until steady) moves the later ones by as much (each lasts its duration).
+  std::size_t k_first = resume_stage_ >= 0 ? static_cast<std::size_t>(resume_stage_) : protocol_->stage_at(t);
+  double stage_start = resume_stage_ >= 0 ? resume_stage_start_ : stages[k_first].start;
+  for (std::size_t k = k_first; k < stages.size(); ++k) {
+    const StagePlan& st = stages[k];
+    if (k > k_first) stage_start = t;
+    const double stage_end = stage_start + (st.end - st.start);
+    loads_->enter(k, stage_start, t);
+    loop_->stage = k;
+    loop_->stage_name = st.name;
+    // the listed output times belong to the plan; the log-spaced ones to the stage as it runs
+    const std::vector<double> outs = stage_outputs(c_, iopt, protocol_->scheduled(), stage_start, t, stage_end);
+    // consistent initial values with the stage's loads: a step of a wall speed moves w at once
+    // (g is continuous), solved exactly: w from momentum balance, then y' of ln g
+    session.start(t, y, outs.empty() ? stage_end : outs.front(), [&](double* yy) {
+      loads_->at(t);
+      model_->solve_momentum(yy);
+    });
+    v_prev = drive_velocity(t, session.y());
+    t_prev = t;
+    loop_->travel = travel;
+    record(Entry::stage_start, t, session.y(), session.yp());
+    const long steps_before = session.stats().steps;
+    double t_steady = NAN;
+    bool stage_steady = false;
+    auto on_output = [&](double to, const double* yo, const double* ypo) { record(Entry::requested, to, yo, ypo); };
+    auto monitor = [&](double ts, const double* ys, const double* yps) {
+      const double v = drive_velocity(ts, ys);
+      travel += 0.5 * (v_prev + v) * (ts - t_prev);
+      v_prev = v;
+      t_prev = ts;
+      loop_->travel = travel;
+      ++steps;
+      bool stop = false;
+      for (auto& o : observers_) stop = o->after_step(ts, ys, yps) || stop;
+      if (stop) user_stop = true;
+      if (std::isnan(t_steady) && steady_measure(yps, model_->size(), c_.material.t0) < c_.solver.ss_tol) {
+        t_steady = ts;
+        if (st.until_steady) stage_steady = stop = true;
+      }
+      // with the drive off the fluidity decays by design (docs/model.md section 9): no arrest then
+      if (!st.drive_off && max_log_g(ys, model_->size()) < arrest_log_g_) arrested = stop = true;
+      maybe_checkpoint(ts, ys, travel, k, stage_start, steps, last_checkpoint);
+      return stop;
+    };
+    const bool stopped = session.advance(stage_end, outs, on_output, monitor);
+    t = session.t();
+    y.assign(session.y(), session.y() + session.size());
+    record(stopped ? Entry::stop : Entry::stage_end, t, session.y(), session.yp());
+    const std::string reason = arrested ? "arrest" : stage_steady ? "steady" : user_stop ? "stopped" : "duration";
+    nlohmann::json js = {{"name", st.name},           {"start_s", stage_start},   {"end_s", t},
+                         {"planned_end_s", stage_end}, {"end_reason", reason},    {"until_steady", st.until_steady},
+                         {"wall_travel", loop_->travel}, {"ida_steps", session.stats().steps - steps_before}};
+    if (!std::isnan(t_steady)) js["time_to_steady_s"] = t_steady - stage_start;
+    js["drive_from"] = st.from;
+    js["drive_to"] = loads_->values();
+    stage_report_.push_back(js);
+    st_start.push_back(stage_start);
+    st_end.push_back(t);
+    st_steady.push_back(std::isnan(t_steady) ? -1.0 : t_steady - stage_start);
+    st_reason.push_back(reason == "duration" ? 0.0 : reason == "steady" ? 1.0 : reason == "arrest" ? 2.0 : 3.0);
+    if (arrested || user_stop) break;
+    if (stage_steady && k + 1 == stages.size()) steady = true;
+  }
+  stage_data_ = {{"start_s", "s", st_start}, {"end_s", "s", st_end}, {"time_to_steady_s", "s", st_steady},
+                 {"end_reason", "1", st_reason}};
+  const double* ye = consistent(t, y.data());
+  for (auto& o : observers_) o->end(t, ye, session.yp());
+  ida_stats_ = session.stats();
   // A state that the KINSOL polish takes over starts from IDA's own (its Newton iteration is
   // what the polish continues); every other end state is the consistent one.
   const bool polished = c_.mode == Mode::transient_to_steady && c_.solver.polish;
-  y_ = polished ? r.y : yc;
-  y_ida_ = r.y;
-  t_final_ = r.t;
-  finish_transient(r, arrest->fired(), detector->fired());
+  y_ = polished ? y : yc;
+  y_ida_ = y;
+  t_final_ = t;
+  travel_final_ = loop_->travel;
+  // a user observer that stops the run (ngf check's steady detector) ends it as steady would
+  if (user_stop && !arrested && c_.mode == Mode::transient_to_steady) steady = true;
+  finish_transient(t, arrested, steady);
+}
+
+// A checkpoint: the state, time, stage and travel of a transient, in the layout of a result
+// (so initial.kind = "file" reads it), every output.checkpoint_steps steps or checkpoint_s seconds.
+void Simulation::maybe_checkpoint(double t, const double* y, double travel, std::size_t stage, double stage_start,
+                                  long steps, std::chrono::steady_clock::time_point& last) const {
+  if (checkpoint_path_.empty()) return;
+  const long every = c_.output.checkpoint_steps;
+  const double every_s = c_.output.checkpoint_s;
+  const auto now = std::chrono::steady_clock::now();
+  const bool by_steps = every > 0 && steps % every == 0;
+  const bool by_time = every_s > 0.0 && std::chrono::duration<double>(now - last).count() >= every_s;
+  if (!by_steps && !by_time) return;
+  last = now;
+  std::vector<double> ys(y, y + model_->size());
+  loads_->at(t);
+  model_->solve_momentum(ys.data());
+  write_checkpoint(checkpoint_path_, ys, t, travel, stage, stage_start);
+}
+
+void Simulation::write_checkpoint(const std::string& path, const std::vector<double>& y, double t, double travel,
+                                  std::size_t stage, double stage_start) const {
+  ResultData d;
+  const int n = model_->cells();
+  std::vector<double> w(n), g(n);
+  for (int c = 0; c < n; ++c) {
+    w[c] = y[AntiPlaneModel::iw(c)];
+    g[c] = std::exp(y[AntiPlaneModel::iu(c)]);
+  }
+  d.string_attrs["ngf_version"] = ngf::version;
+  d.string_attrs["scene"] = to_string(c_.scene);
+  d.string_attrs["kind"] = "checkpoint";
+  d.string_attrs["w_name"] = scene_->w_name();
+  d.string_attrs["w_unit"] = scene_->w_unit();
+  d.double_attrs["t_final"] = t;
+  d.double_attrs["wall_travel"] = travel;
+  d.int_attrs["stage"] = static_cast<long>(stage);
+  d.double_attrs["stage_start"] = stage_start;
+  if (model_->one_dimensional()) {
+    d.centres = model_->x_axis().centres();
+    d.faces = model_->x_axis().faces();
+  } else {
+    d.grid = {{"r_centres", "m", model_->x_axis().centres()}, {"z_centres", "m", model_->y_axis().centres()},
+              {"r_faces", "m", model_->x_axis().faces()}, {"z_faces", "m", model_->y_axis().faces()}};
+    d.field_shape = {static_cast<std::size_t>(model_->ny()), static_cast<std::size_t>(model_->nx())};
+  }
+  d.fields = {{"w", scene_->w_unit(), w}, {"g", "1/s", g}};
+  d.case_text = resolved_case();
+  try {
+    write_hdf5(path, d);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("cannot write the checkpoint {}: {}", path, e.what()));
+  }
 }
 
 // The end of a transient run: the state reached; for transient-to-steady, a run that did not
 // reach the detector is refused, and the state polished with KINSOL when solver.polish is set
 // (the largest changes of w, in units of the velocity scale, and of ln g are reported).
-void Simulation::finish_transient(const IdaResult& r, bool arrested, bool steady) {
+void Simulation::finish_transient(double t, bool arrested, bool steady) {
+  const std::string stages =
+      protocol_ && protocol_->scheduled() ? fmt::format(" through {} stages", stage_report_.size()) : "";
   if (arrested) {
     state_ = EndState::arrested;
-    path_ = fmt::format("IDA to t = {:.6g} s; g collapsed towards 0 (arrest)", r.t);
+    path_ = fmt::format("IDA{} to t = {:.6g} s; g collapsed towards 0 (arrest)", stages, t);
     return;
   }
   if (c_.mode != Mode::transient_to_steady) {
     state_ = EndState::transient;
-    path_ = fmt::format("IDA to t = {:.6g} s", r.t);
+    path_ = fmt::format("IDA{} to t = {:.6g} s", stages, t);
     return;
   }
   if (!steady)
     throw SolverError(fmt::format("no steady state by t = {:.6g} s: the steady measure max|t0 dg/dt|/g stayed above "
                                   "solver.ss_tol = {:.3g}",
-                                  r.t, c_.solver.ss_tol),
-                      0, r.t, "raise solver.t_end, or loosen solver.ss_tol");
-  path_ = fmt::format("IDA to steady state at t = {:.6g} s", r.t);
+                                  t, c_.solver.ss_tol),
+                      0, t,
+                      protocol_ && protocol_->scheduled()
+                          ? "lengthen the last stage of the schedule (its duration is the cap), or loosen solver.ss_tol"
+                          : "raise solver.t_end, or loosen solver.ss_tol");
+  path_ = fmt::format("IDA{} to steady state at t = {:.6g} s", stages, t);
   if (c_.solver.polish) {
     const KinsolResult k = kinsol_solve(*model_, y_, kopt_);
     kin_stats_ = k.stats;
     if (!k.converged)
       throw SolverError(fmt::format("KINSOL polish of the detected steady state did not converge (flag {}, residual {:.3g})",
                                     k.flag, k.residual_norm),
-                        k.flag, r.t, "tighten solver.ss_tol so that the transient gets closer to steady state");
+                        k.flag, t, "tighten solver.ss_tol so that the transient gets closer to steady state");
     std::vector<double> scale(model_->size());
     model_->unknown_scales(scale.data());
     polish_dw_ = 0.0;
@@ -390,7 +582,7 @@ void Simulation::fill_summary(nlohmann::json& s, double seconds) const {
 
 void Simulation::fill_data(ResultData& d, const Fields& f, double seconds) const {
   const int n = model_->cells();
-  const double ww = scene_->w_wall(*model_, y_);
+  const double ww = report_scene().w_wall(*model_, y_);
   std::vector<double> w_norm(n);
   for (int k = 0; k < n; ++k) w_norm[k] = f.w[k] / ww;
   d.string_attrs["ngf_version"] = ngf::version;
@@ -439,6 +631,22 @@ void check_outputs_finite(const ResultData& data, const nlohmann::json& summary,
 }
 }  // namespace
 
+// The scene the final state is reported with: the case's, or under a schedule the scene at the
+// values of the end, its drive at the case's value where the end has the drive off (the
+// velocities are then normalised by the case's drive, not by 0).
+const Scene& Simulation::report_scene() const {
+  if (!protocol_ || !protocol_->scheduled()) return *scene_;
+  if (!report_scene_) {
+    DriveValues v = loads_->values();
+    const std::string& drive = protocol_->keys().front();
+    if (v.at(drive) == 0.0) v[drive] = schedule_value(c_, drive);
+    CaseConfig plain = c_;
+    plain.schedule = {};
+    report_scene_ = Scene::create(with_schedule_values(plain, v));
+  }
+  return *report_scene_;
+}
+
 RunResult Simulation::collect() {
   verify();
   RunResult out;
@@ -451,7 +659,16 @@ RunResult Simulation::collect() {
   ReportContext ctx;
   ctx.fields = &f;
   ctx.levels = &levels_;
-  scene_->report(*model_, y_, ctx, out.summary, out.data);
+  report_scene().report(*model_, y_, ctx, out.summary, out.data);
+  if (protocol_ && protocol_->scheduled()) {
+    out.summary["stages"] = stage_report_;
+    out.data.stages = stage_data_;
+  }
+  if (c_.mode != Mode::steady) {
+    out.summary["wall_travel"] = travel_final_;
+    out.data.double_attrs["t_final"] = t_final_;
+    out.data.double_attrs["wall_travel"] = travel_final_;
+  }
   out.resolved_case = resolved_case();
   out.data.case_text = out.resolved_case;
   check_outputs_finite(out.data, out.summary, t_final_);

@@ -128,40 +128,178 @@ long counter(int (*get)(void*, long*), void* mem, const char* name) {
 
 }  // namespace
 
+struct IdaSession::Impl {
+  const DaeSystem& sys;
+  IdaOptions opt;
+  long n;
+  detail::Context ctx;
+  detail::Vector y, yp, id, yo, ypo;
+  std::vector<double> coef, scale;
+  IdaMem ida;
+  std::string ida_message;
+  detail::LinearAlgebra la;
+  IdaUser user;
+  bool initialised = false;
+  double t = 0.0;
+  long steps = 0;            // steps of all segments (the cap solver.max_steps)
+  SolverStats done;          // counters of the segments before the current one (IDAReInit resets IDA's)
+  double seconds = 0.0;
+
+  Impl(const DaeSystem& s, const IdaOptions& o)
+      : sys(s), opt(o), n(s.size()), y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx), yo(n, ctx.ctx), ypo(n, ctx.ctx),
+        coef(n), scale(n), ida(ctx.ctx), la(s, y.v, ctx.ctx),
+        user{&s, &la, false, nullptr, nullptr, nullptr, o.rtol + o.atol, {}} {
+    sys.derivative_coefficients(coef.data());
+    sys.unknown_scales(scale.data());
+    sys.differential_ids(id.data());
+    user.id = id.data();
+    user.coef = coef.data();
+    user.scale = scale.data();
+  }
+
+  SolverStats current() const {
+    void* mem = ida.mem;
+    SolverStats s;
+    if (!initialised) return s;
+    s.steps = counter(IDAGetNumSteps, mem, "IDAGetNumSteps");
+    s.residual_evals = counter(IDAGetNumResEvals, mem, "IDAGetNumResEvals");
+    s.jacobian_evals = counter(IDAGetNumJacEvals, mem, "IDAGetNumJacEvals");
+    s.newton_iters = counter(IDAGetNumNonlinSolvIters, mem, "IDAGetNumNonlinSolvIters");
+    s.error_test_fails = counter(IDAGetNumErrTestFails, mem, "IDAGetNumErrTestFails");
+    s.convergence_fails = counter(IDAGetNumNonlinSolvConvFails, mem, "IDAGetNumNonlinSolvConvFails");
+    s.linear_setups = counter(IDAGetNumLinSolvSetups, mem, "IDAGetNumLinSolvSetups");
+    return s;
+  }
+};
+
+IdaSession::IdaSession(const DaeSystem& sys, const IdaOptions& opt) {
+  if (!sys.is_transient()) throw InputError("this form has no time derivative: use mode = \"steady\"");
+  p_ = std::make_unique<Impl>(sys, opt);
+}
+IdaSession::~IdaSession() = default;
+
+double IdaSession::t() const { return p_->t; }
+const double* IdaSession::y() const { return p_->y.data(); }
+const double* IdaSession::yp() const { return p_->yp.data(); }
+long IdaSession::size() const { return p_->n; }
+
+SolverStats IdaSession::stats() const {
+  SolverStats s = p_->done;
+  s += p_->current();
+  s.wall_seconds = p_->seconds;
+  return s;
+}
+
+void IdaSession::start(double t, const std::vector<double>& y0, double t_next, const AlgebraicSolve& solve_algebraic) {
+  Impl& P = *p_;
+  const auto t_start = std::chrono::steady_clock::now();
+  if (static_cast<long>(y0.size()) != P.n) throw SolverError("integrate: initial state has wrong size");
+  if (!(t_next > t)) throw std::logic_error("IdaSession::start: t_next must lie after t");
+  std::copy(y0.begin(), y0.end(), P.y.data());
+  std::fill(P.yp.data(), P.yp.data() + P.n, 0.0);
+  void* mem = P.ida.mem;
+  if (!P.initialised) {
+    detail::check_flag(IDAInit(mem, ida_residual, t, P.y.v, P.yp.v), "IDAInit");
+    detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &P.ida_message), "IDASetErrHandlerFn");
+    detail::check_flag(IDASetUserData(mem, &P.user), "IDASetUserData");
+    // Error weights from ida_weights (IDA's own rtol |y| would make the tolerance on ln g depend on
+    // the units of g).
+    detail::check_flag(IDAWFtolerances(mem, ida_weights), "IDAWFtolerances");
+    detail::check_flag(IDASetLinearSolver(mem, P.la.LS, P.la.A), "IDASetLinearSolver");
+    detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
+    detail::check_flag(IDASetId(mem, P.id.v), "IDASetId");
+    // One-step mode: IDASetMaxNumSteps counts per call, so the total is capped in advance().
+    detail::check_flag(IDASetMaxNumSteps(mem, P.opt.max_steps), "IDASetMaxNumSteps");
+    if (P.opt.h_init > 0) detail::check_flag(IDASetInitStep(mem, P.opt.h_init), "IDASetInitStep");
+    P.initialised = true;
+  } else {
+    // A new segment (a stage of a schedule): the BDF history restarts at order 1, so no step
+    // carries the old drive's solution across the breakpoint. IDAReInit zeroes IDA's counters.
+    P.done += P.current();
+    detail::check_flag(IDAReInit(mem, t, P.y.v, P.yp.v), "IDAReInit");
+  }
+  P.t = t;
+  if (solve_algebraic) {
+    // Consistent values without IDACalcIC: the algebraic unknowns solved exactly for the
+    // differential ones, then y' of each differential row from F(t, y, 0) + c y' = 0 (the residual
+    // is linear in y' with the constant coefficients c). Exact where IDACalcIC's Newton iteration
+    // would stop at its tolerance, and robust where y' is huge (a drive restarting on a fluidity
+    // decayed by decades: yp ~ 1e29 leaves IDACalcIC's convergence test in round-off).
+    solve_algebraic(P.y.data());
+    std::vector<double> F(P.n);
+    std::fill(P.yp.data(), P.yp.data() + P.n, 0.0);
+    const int r = P.sys.residual(t, P.y.data(), P.yp.data(), F.data());
+    if (r != 0) throw SolverError(fmt::format("the residual is not finite at the start of the segment at t = {:.6g} s", t), 0, t,
+                                  "check the initial state");
+    for (long k = 0; k < P.n; ++k)
+      P.yp.data()[k] = P.id.data()[k] != 0.0 && P.coef[k] != 0.0 ? -F[k] / P.coef[k] : 0.0;
+    for (long k = 0; k < P.n; ++k)
+      if (!std::isfinite(P.yp.data()[k]) || !std::isfinite(P.y.data()[k]))
+        throw SolverError(fmt::format("no finite consistent initial values at t = {:.6g} s (unknown {})", t, k), 0, t,
+                          "check the initial state");
+    detail::check_flag(IDAReInit(mem, t, P.y.v, P.yp.v), "IDAReInit");
+    P.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return;
+  }
+  // IDACalcIC's Newton iteration gets its own Jacobian (detail::fill_ic_jacobian); the first
+  // step of IDASolve sets up the linear solver afresh with the integration Jacobian.
+  P.user.in_calc_ic = true;
+  const int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, t_next);
+  P.user.in_calc_ic = false;
+  // A recorded callback failure is rethrown even if IDA had returned success (it cannot: -1 is
+  // fatal everywhere in IDA), so that no exception is ever swallowed.
+  if (flag < 0 || P.user.error)
+    ida_failed("IDACalcIC", flag, t, P.user, P.ida_message,
+               flag == IDA_FIRST_RES_FAIL ? ida_advice(flag)
+                                          : "no consistent initial values: the initial state may be far from "
+                                            "admissible; check initial.g");
+  detail::check_flag(IDAGetConsistentIC(mem, P.y.v, P.yp.v), "IDAGetConsistentIC");
+  P.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+bool IdaSession::advance(double t_stop, const std::vector<double>& outputs, const OutputFn& on_output,
+                         const MonitorFn& monitor) {
+  Impl& P = *p_;
+  if (!P.initialised) throw std::logic_error("IdaSession::advance before start");
+  const auto t_start = std::chrono::steady_clock::now();
+  void* mem = P.ida.mem;
+  detail::check_flag(IDASetStopTime(mem, t_stop), "IDASetStopTime");
+  std::size_t next_out = 0;
+  // An output time at the start is the consistent initial state.
+  while (next_out < outputs.size() && outputs[next_out] <= P.t) {
+    if (on_output) on_output(outputs[next_out], P.y.data(), P.yp.data());
+    ++next_out;
+  }
+  bool stopped = false;
+  while (P.t < t_stop) {
+    const int flag = IDASolve(mem, t_stop, &P.t, P.y.v, P.yp.v, IDA_ONE_STEP);
+    if (flag < 0 || P.user.error) ida_failed("IDASolve", flag, P.t, P.user, P.ida_message, ida_advice(flag));
+    ++P.steps;
+    while (next_out < outputs.size() && outputs[next_out] <= P.t) {
+      const double to = outputs[next_out];
+      detail::check_flag(IDAGetDky(mem, to, 0, P.yo.v), "IDAGetDky");
+      detail::check_flag(IDAGetDky(mem, to, 1, P.ypo.v), "IDAGetDky");
+      if (on_output) on_output(to, P.yo.data(), P.ypo.data());
+      ++next_out;
+    }
+    if (monitor && monitor(P.t, P.y.data(), P.yp.data())) {
+      stopped = true;
+      break;
+    }
+    if (flag == IDA_TSTOP_RETURN) break;
+    if (P.steps >= P.opt.max_steps)
+      throw SolverError(fmt::format("IDA reached solver.max_steps = {} at t = {:.6g} s", P.opt.max_steps, P.t),
+                        IDA_TOO_MUCH_WORK, P.t, ida_advice(IDA_TOO_MUCH_WORK));
+  }
+  // (IDA returns exactly t_stop at its stop time)
+  if (!stopped && P.t >= t_stop) P.t = t_stop;
+  P.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return stopped;
+}
+
 IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptions& opt,
                     const OutputFn& on_output, const MonitorFn& monitor) {
-  const auto t_start = std::chrono::steady_clock::now();
-  const long n = sys.size();
-  if (static_cast<long>(y0.size()) != n) throw SolverError("integrate: initial state has wrong size");
-  if (!sys.is_transient()) throw InputError("this form has no time derivative: use mode = \"steady\"");
-  detail::Context ctx;
-  detail::Vector y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx);
-  std::vector<double> coef(n), scale(n);
-  sys.derivative_coefficients(coef.data());
-  sys.unknown_scales(scale.data());
-  std::copy(y0.begin(), y0.end(), y.data());
-  std::fill(yp.data(), yp.data() + n, 0.0);
-  sys.differential_ids(id.data());
-
-  IdaMem ida(ctx.ctx);
-  void* mem = ida.mem;
-  detail::check_flag(IDAInit(mem, ida_residual, 0.0, y.v, yp.v), "IDAInit");
-  std::string ida_message;
-  detail::check_flag(IDASetErrHandlerFn(mem, keep_ida_message, &ida_message), "IDASetErrHandlerFn");
-  detail::LinearAlgebra la(sys, y.v, ctx.ctx);
-  IdaUser user{&sys, &la, false, id.data(), coef.data(), scale.data(), opt.rtol + opt.atol, {}};
-  detail::check_flag(IDASetUserData(mem, &user), "IDASetUserData");
-  // Error weights from ida_weights (IDA's own rtol |y| would make the tolerance on ln g depend on
-  // the units of g).
-  detail::check_flag(IDAWFtolerances(mem, ida_weights), "IDAWFtolerances");
-  detail::check_flag(IDASetLinearSolver(mem, la.LS, la.A), "IDASetLinearSolver");
-  detail::check_flag(IDASetJacFn(mem, ida_jacobian), "IDASetJacFn");
-  detail::check_flag(IDASetId(mem, id.v), "IDASetId");
-  detail::check_flag(IDASetStopTime(mem, opt.t_end), "IDASetStopTime");
-  // One-step mode: IDASetMaxNumSteps counts per call, so the total is capped below.
-  detail::check_flag(IDASetMaxNumSteps(mem, opt.max_steps), "IDASetMaxNumSteps");
-  if (opt.h_init > 0) detail::check_flag(IDASetInitStep(mem, opt.h_init), "IDASetInitStep");
-
+  IdaSession session(sys, opt);
   // IDACalcIC needs a time ahead of 0 to size its trial step: the first positive output time.
   double t_ic = opt.t_end;
   for (double t : opt.output_times)
@@ -169,62 +307,13 @@ IdaResult integrate(const DaeSystem& sys, std::vector<double> y0, const IdaOptio
       t_ic = std::min(t, opt.t_end);
       break;
     }
-  // IDACalcIC's Newton iteration gets its own Jacobian (detail::fill_ic_jacobian); the first
-  // step of IDASolve sets up the linear solver afresh with the integration Jacobian.
-  user.in_calc_ic = true;
-  int flag = IDACalcIC(mem, IDA_YA_YDP_INIT, std::min(t_ic, opt.t_end));
-  user.in_calc_ic = false;
-  // A recorded callback failure is rethrown even if IDA had returned success (it cannot: -1 is
-  // fatal everywhere in IDA), so that no exception is ever swallowed.
-  if (flag < 0 || user.error)
-    ida_failed("IDACalcIC", flag, 0.0, user, ida_message,
-               flag == IDA_FIRST_RES_FAIL ? ida_advice(flag)
-                                          : "no consistent initial values: the initial state may be far from "
-                                            "admissible; check initial.g");
-  detail::check_flag(IDAGetConsistentIC(mem, y.v, yp.v), "IDAGetConsistentIC");
-
+  session.start(0.0, y0, t_ic);
   IdaResult res;
-  std::size_t next_out = 0;
-  detail::Vector yo(n, ctx.ctx), ypo(n, ctx.ctx);
-  // An output time at 0 is the consistent initial state.
-  while (next_out < opt.output_times.size() && opt.output_times[next_out] <= 0.0) {
-    if (on_output) on_output(0.0, y.data(), yp.data());
-    ++next_out;
-  }
-  double t = 0.0;
-  long steps = 0;
-  while (t < opt.t_end) {
-    flag = IDASolve(mem, opt.t_end, &t, y.v, yp.v, IDA_ONE_STEP);
-    if (flag < 0 || user.error) ida_failed("IDASolve", flag, t, user, ida_message, ida_advice(flag));
-    ++steps;
-    while (next_out < opt.output_times.size() && opt.output_times[next_out] <= t) {
-      const double to = opt.output_times[next_out];
-      detail::check_flag(IDAGetDky(mem, to, 0, yo.v), "IDAGetDky");
-      detail::check_flag(IDAGetDky(mem, to, 1, ypo.v), "IDAGetDky");
-      if (on_output) on_output(to, yo.data(), ypo.data());
-      ++next_out;
-    }
-    if (monitor && monitor(t, y.data(), yp.data())) {
-      res.stopped_by_monitor = true;
-      break;
-    }
-    if (flag == IDA_TSTOP_RETURN) break;
-    if (steps >= opt.max_steps)
-      throw SolverError(fmt::format("IDA reached solver.max_steps = {} at t = {:.6g} s", opt.max_steps, t),
-                        IDA_TOO_MUCH_WORK, t, ida_advice(IDA_TOO_MUCH_WORK));
-  }
-  res.t = t;
-  res.y.assign(y.data(), y.data() + n);
-  res.yp.assign(yp.data(), yp.data() + n);
-  res.stats.steps = counter(IDAGetNumSteps, mem, "IDAGetNumSteps");
-  res.stats.residual_evals = counter(IDAGetNumResEvals, mem, "IDAGetNumResEvals");
-  res.stats.jacobian_evals = counter(IDAGetNumJacEvals, mem, "IDAGetNumJacEvals");
-  res.stats.newton_iters = counter(IDAGetNumNonlinSolvIters, mem, "IDAGetNumNonlinSolvIters");
-  res.stats.error_test_fails = counter(IDAGetNumErrTestFails, mem, "IDAGetNumErrTestFails");
-  res.stats.convergence_fails = counter(IDAGetNumNonlinSolvConvFails, mem, "IDAGetNumNonlinSolvConvFails");
-  res.stats.linear_setups = counter(IDAGetNumLinSolvSetups, mem, "IDAGetNumLinSolvSetups");
-  res.stats.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  res.stopped_by_monitor = session.advance(opt.t_end, opt.output_times, on_output, monitor);
+  res.t = session.t();
+  res.y.assign(session.y(), session.y() + session.size());
+  res.yp.assign(session.yp(), session.yp() + session.size());
+  res.stats = session.stats();
   return res;
 }
 

@@ -24,6 +24,7 @@ struct KinUser {
   std::vector<double> yp;
   const detail::LinearAlgebra* la = nullptr;
   detail::CallbackError error;     // what a callback caught, rethrown after KINSol
+  const std::function<void(const double*, long)>* on_residual = nullptr;
 };
 
 // A positive (recoverable) return passes through: KINSOL shortens a full Newton step on it (its
@@ -37,7 +38,9 @@ int kin_residual(N_Vector u, N_Vector f, void* user) noexcept {
       for (std::size_t k = 0; k < U->yp.size(); ++k) U->yp[k] = (y[k] - (*U->y_ref)[k]) / U->dt;
       yp = U->yp.data();
     }
-    return U->sys->residual(0.0, y, yp, N_VGetArrayPointer(f));
+    const int r = U->sys->residual(0.0, y, yp, N_VGetArrayPointer(f));
+    if (r == 0 && U->on_residual && *U->on_residual) (*U->on_residual)(N_VGetArrayPointer(f), N_VGetLength(f));
+    return r;
   });
 }
 
@@ -111,7 +114,7 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
     uscale.data()[k] = 1.0 / uscale.data()[k];
     fscale.data()[k] = 1.0 / fscale.data()[k];
   }
-  KinUser user{&sys, opt.dt, opt.y_ref, std::vector<double>(opt.dt > 0 ? n : 0), nullptr, {}};
+  KinUser user{&sys, opt.dt, opt.y_ref, std::vector<double>(opt.dt > 0 ? n : 0), nullptr, {}, &opt.on_residual};
   KinMem kin(ctx.ctx);
   void* mem = kin.mem;
   detail::check_flag(KINInit(mem, kin_residual, u.v), "KINInit");

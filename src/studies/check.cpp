@@ -45,6 +45,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/core.h>
+#include <fmt/format.h>
 #include <memory>
 #include <numbers>
 
@@ -52,6 +53,7 @@
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/physics/rheology.hpp"
 #include "ngf/sim/simulation.hpp"
+#include "ngf/sim/protocol.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 
 namespace ngf {
@@ -528,6 +530,24 @@ Internal check_internal(const CaseConfig& c_in) {
     const std::string v0 = fmt::format("{}", in.c.series.values.at(0));
     in.c = with_overrides(in.c, {key + "=" + v0, "series.key=\"\""});
     in.series_note = fmt::format("series case: checked on its first member, {} = {}", key, v0);
+  }
+  if (!in.c.schedule.empty()) {
+    // A protocol's steady limit is the one of its last stage with the drive on (a step-wise shear
+    // ends in a pause): the case at those values, without the schedule, run to steady.
+    const Protocol p(in.c);
+    std::size_t k = p.stages().size() - 1;
+    while (k > 0 && p.stages()[k].drive_off) --k;
+    const DriveValues v = p.stages()[k].to;
+    CaseConfig plain = in.c;
+    plain.schedule = {};
+    plain = with_schedule_values(plain, v);
+    plain.mode = Mode::transient_to_steady;
+    plain.auto_keys.insert("solver.t_end");
+    std::vector<std::string> set;
+    for (const auto& [key, value] : v) set.push_back(fmt::format("{} = {}", key, value));
+    in.c = with_overrides(plain, {"solver.t_end=\"auto\""});
+    in.series_note = fmt::format("scheduled case: checked at the values of its stage '{}' ({}), without the schedule",
+                                 p.stages()[k].name, fmt::join(set, ", "));
   }
   in.base = in.c;
   in.base.output.snapshots = false;

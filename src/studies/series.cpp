@@ -9,7 +9,9 @@
 #include <iostream>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
+#include <fmt/format.h>
 
 #include "ngf/errors.hpp"
 #include "ngf/io/hdf5_writer.hpp"
@@ -46,16 +48,28 @@ std::vector<Member> make_members(const CaseConfig& base) {
 }
 
 // Runs the members on `threads` threads (members differ in cost: each takes the next one).
-void run_members(std::vector<Member>& members, const std::string& dir, int threads) {
+void run_members(std::vector<Member>& members, const std::string& dir, int threads, bool progress) {
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min<int>(threads, static_cast<int>(members.size()));
   std::atomic<std::size_t> next{0};
   std::mutex print;
+  std::set<std::string> running;
+  std::size_t done = 0;
+  // members done and running, on stderr (the table lines go to stdout)
+  auto show = [&]() {
+    if (progress)
+      fmt::print(stderr, "ngf: series: {}/{} done; running: {}\n", done, members.size(),
+                 running.empty() ? std::string("-") : fmt::format("{}", fmt::join(running, ", ")));
+  };
   auto worker = [&]() {
     for (;;) {
       const std::size_t k = next++;
       if (k >= members.size()) return;
       Member& m = members[k];
+      {
+        std::lock_guard<std::mutex> lock(print);
+        running.insert(m.name);
+      }
       const std::string mdir = (std::filesystem::path(dir) / m.name).string();
       try {
         m.summary = run_and_write(m.c, mdir).summary;
@@ -69,6 +83,10 @@ void run_members(std::vector<Member>& members, const std::string& dir, int threa
                                m.error.empty() ? fmt::format("{} ({:.2f} s)", m.summary["state"].get<std::string>(),
                                                              m.summary["solve_wall_time_s"].get<double>())
                                                : "FAILED: " + m.error);
+      std::cout.flush();
+      running.erase(m.name);
+      ++done;
+      show();
     }
   };
   std::vector<std::thread> pool;
@@ -157,10 +175,10 @@ void throw_input_errors(const std::vector<Member>& members, const CaseConfig& ba
                                base.series.key, first->value_text, first->error));
 }
 
-int run_series(const CaseConfig& base, const std::string& dir, int threads) {
+int run_series(const CaseConfig& base, const std::string& dir, int threads, bool progress) {
   std::vector<Member> members = make_members(base);
   check_series_names(members, dir);
-  run_members(members, dir, threads);
+  run_members(members, dir, threads, progress);
   const int failed = write_table(members, base, dir);
   throw_input_errors(members, base);
   return failed;

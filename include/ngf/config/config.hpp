@@ -21,7 +21,8 @@ namespace ngf {
 enum class SceneKind { planar_shear, annular, chute, split_bottom };
 enum class Mode { steady, transient, transient_to_steady };
 enum class DriveKind { speed, stress, torque };          // planar: speed | stress; annular: speed | torque
-enum class InitialKind { automatic, estimate, uniform };  // automatic: estimate for steady, uniform otherwise
+// automatic: estimate for steady, uniform otherwise; file: the state of an earlier result (initial.file)
+enum class InitialKind { automatic, estimate, uniform, file };
 enum class SteadyMethod { automatic, newton, ptc };
 enum class ReducedStart { dynamic, estimate };
 enum class SplitProfile { linear, smooth };
@@ -89,6 +90,13 @@ struct CaseConfig {
   struct Initial {
     InitialKind kind = InitialKind::automatic;
     std::optional<double> g;  // nullopt = "auto": 1e-3 times the scene's nominal fluidity (resolved by the scene) (1/s)
+    // initial.kind = "file": the HDF5 result (or checkpoint) to start from, which of its states
+    // (snapshot -1: the final fields; else a snapshot index, or the snapshot nearest to `time`),
+    // and whether the run continues at the time of that state (a restart) instead of t = 0.
+    std::string file;
+    long snapshot = -1;
+    double time = NAN;   // s; NaN: by snapshot
+    bool resume = false;
   } initial;
 
   struct Solver {
@@ -109,6 +117,8 @@ struct CaseConfig {
 
   struct Output {
     std::string dir;                 // "" = out/<name>
+    double checkpoint_s = 0.0;       // a transient writes its state every this many seconds of wall time (0: never)
+    long checkpoint_steps = 0;       // ... and every this many IDA steps (0: never)
     std::vector<double> probes;      // 1D: positions (m); split_bottom: pairs (r/R_S, z/H); empty = scene default
     bool local_solution = false;
     bool snapshots = true;
@@ -132,6 +142,33 @@ struct CaseConfig {
     std::vector<double> bracket;     // [lo, hi] enclosing the onset; empty = searched from the case's value
     double rtol = 1e-10;             // relative tolerance of the critical value
   } onset;
+
+  // A protocol (docs/model.md section 9): stages run one after another from t = 0, each setting
+  // drive and load keys of the scene (schedule_keys) to a value stepped to at its start (held
+  // through the stage) or ramped linearly from the value at its start; keys a stage does not set
+  // keep their value. Empty: the case's constant drive to solver.t_end.
+  struct Schedule {
+    struct Setting {
+      std::string key;    // a case key, e.g. "drive.omega0"
+      double value = 0.0;
+      bool ramp = false;  // linear from the value at the stage start to `value` at its end
+    };
+    struct Stage {
+      std::string name;
+      double duration = 0.0;      // s; the cap of an until-steady stage
+      bool until_steady = false;  // ends early once the steady measure falls below solver.ss_tol
+      std::vector<Setting> settings;
+    };
+    std::vector<Stage> stages;  // as listed in [[schedule.stage]]
+    // The shorthand of a step-wise shear, [schedule.stepwise]: `count` times, the scene's speed
+    // drive at `speed` for a travel (rotation in rad, displacement in m) of `travel`, then at 0 for
+    // `pause` seconds; after the listed stages. count = 0: none.
+    struct Stepwise {
+      double speed = 0.0, travel = 0.0, pause = 0.0;
+      long count = 0;
+    } stepwise;
+    bool empty() const { return stages.empty() && stepwise.count == 0; }
+  } schedule;
 
   // What a case may ask for, checked at load before any work; raised on purpose by the case.
   struct Limits {
@@ -181,6 +218,23 @@ double numeric_value(const CaseConfig& c, const std::string& key, const std::str
 // values and named <base>_<key><value>, validated as cases of their own. O(N) in the number of
 // values (a member does not copy the value list). Throws InputError naming the member.
 std::vector<CaseConfig> series_members(const CaseConfig& base);
+
+// The stages of the case's schedule: the listed ones, then the step-wise shorthand expanded
+// ("step k" at the speed, "pause k" at 0). Empty without a schedule.
+std::vector<CaseConfig::Schedule::Stage> schedule_stages(const CaseConfig& c);
+// Sum of the stage durations (s); 0 without a schedule.
+double schedule_duration(const CaseConfig& c);
+// The keys a schedule of the case's scene may set: the drive of drive.kind (a wall speed,
+// stress or torque; a chute's tilt geometry.theta_deg; omega0) and pressure.P_top.
+std::vector<std::string> schedule_keys(const CaseConfig& c);
+// The scene's speed drive key (what the step-wise shorthand sets): "" where there is none (a
+// chute, a stress- or torque-driven wall).
+std::string schedule_speed_key(const CaseConfig& c);
+// The value of a schedule key in the case (its constant drive).
+double schedule_value(const CaseConfig& c, const std::string& key);
+// A copy with schedule keys set to the given values, not validated again: a stage value may be
+// what a constant case refuses (a zero speed in a pause). For the scene at a moment of a schedule.
+CaseConfig with_schedule_values(const CaseConfig& c, const std::map<std::string, double>& values);
 
 // Values that only a scene can resolve (e.g. "initial.g" from its nominal fluidity), by key.
 using ResolvedValues = std::map<std::string, double>;

@@ -29,6 +29,8 @@ struct ResultData {
   std::vector<double> times;
   std::vector<Field> series_scalars;  // each of length nt
   std::vector<Field> series_fields;   // each of length nt * n
+  // /stages (a scheduled transient): one value per stage in each dataset
+  std::vector<Field> stages;
   // /case: the resolved case text
   std::string case_text;
   // /stats: attributes

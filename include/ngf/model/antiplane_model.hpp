@@ -68,6 +68,11 @@ class AntiPlaneModel final : public CellPairSystem {
   const ModelSpec& spec() const { return spec_; }
   double P_rate(int c) const { return P_eff_[c]; }  // max(P, P_min): the pressure of the rate terms
 
+  // The loads of `s` in place of the current ones: wall velocities and tractions, P and the body
+  // force (the grid, the kinds of conditions and everything else stay). How a schedule moves a
+  // drive or a load in time; O(cells).
+  void set_loads(const ModelSpec& s);
+
   Fields fields(const double* y) const;
   // Momentum flux Phi through every boundary face, oriented along +x or +y: (axisymmetric) the
   // torque through the face is 2 pi Phi; (planar) the force per unit length (1D: per unit area).
@@ -105,6 +110,7 @@ class AntiPlaneModel final : public CellPairSystem {
   };
   void evaluate(const double* y, State& s, bool with_mu = true) const;
   void set_face_pressures();
+  void derive_loads();
   BoundaryData<double> balanced_fluxes_1d(const double* y) const;
   FaceCoefficient coefficient(const Face& F, double gL, double gR) const;
   FaceFlux face_flux(const Face& F, const double* y, double gL, double gR) const;

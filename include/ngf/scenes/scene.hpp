@@ -100,6 +100,9 @@ class Scene {
   // The specification and scales alone (size, spec, g_nominal; no first guess, y0 empty): what
   // `ngf describe` and the resolved case need, at O(cells) cost with no solve of any kind.
   virtual SceneGrid specify(const GridSize& g, Form form) const = 0;
+  // The loads of the case on the grid of `s` (its axes kept): wall velocities and tractions, the
+  // pressure P and the body force. A schedule's scene at a moment gives the model its loads so.
+  virtual void set_loads(ModelSpec& s) const = 0;
 
   // Values only the scene can resolve ("initial.g"), for the resolved case.
   ResolvedValues resolved() const;
@@ -110,6 +113,9 @@ class Scene {
   // The normalising velocity of a state (the driving wall's speed, or the fastest speed).
   virtual double w_wall(const AntiPlaneModel& m, const std::vector<double>& y) const = 0;
 
+  // The velocity of the driving wall in a state (w units; 0 where nothing drives a wall, as a
+  // chute's base): integrated in time, the wall travel of a transient (rotation or displacement).
+  virtual double drive_velocity(const AntiPlaneModel& m, const double* y) const = 0;
   // Scalars recorded at every output time of a transient (besides the steady measure).
   virtual std::vector<NamedScalar> series_scalars(const AntiPlaneModel& m, const double* y) const = 0;
   // The scene's entries of the summary and of the result file for a final state: diagnostics

@@ -5,6 +5,8 @@
 #pragma once
 #include <chrono>
 #include <cstdio>
+#include <map>
+#include <string>
 #include <string>
 #include <vector>
 
@@ -14,12 +16,22 @@
 
 namespace ngf {
 
-// What an observer sees of the run it observes.
+// What a recorded entry of a transient is (the /series/entry values of docs/output.md).
+enum class Entry { requested = 0, stage_start = 1, stage_end = 2, stop = 3 };
+
+// What an observer sees of the run it observes. The loop keeps the fields after `t_end` current:
+// at every call, they describe the moment the call is about.
 struct TimeLoop {
   const AntiPlaneModel& model;
-  const Scene& scene;
-  double t0 = 1.0;     // fluidity time scale (s)
-  double t_end = 1.0;  // (s)
+  const Scene* scene = nullptr;  // the scene at the current drive values (a schedule's scene of the moment)
+  double t0 = 1.0;               // fluidity time scale (s)
+  double t_end = 1.0;            // (s)
+  bool scheduled = false;        // the case has a schedule
+  std::size_t stage = 0, stages = 1;
+  std::string stage_name;
+  Entry entry = Entry::requested;       // of the entry being recorded (at_output)
+  double travel = 0.0;                  // rotation (rad) or displacement (m) of the driving wall so far
+  std::map<std::string, double> drive;  // the schedule keys' values at the moment
 };
 
 class Observer {
@@ -84,6 +96,9 @@ class SeriesRecorder final : public Observer {
   std::vector<double> times_;
   std::vector<ResultData::Field> series_;
   std::vector<double> steady_;
+  // stage, entry kind and travel of every entry; the drive values (a scheduled run)
+  std::vector<double> stage_, entry_, travel_;
+  std::vector<ResultData::Field> drive_;
 };
 
 // Field snapshots (w and g) at every output time, and at the end if later.
@@ -101,22 +116,44 @@ class SnapshotRecorder final : public Observer {
   std::vector<double> w_, g_;
 };
 
-// Prints the time reached and the steady measure to a stream, at most every `interval_s` of
-// wall time (and at the end).
+// One line of progress on a stream: silent for the first `delay_s` of wall time (a short run
+// prints nothing); then on a terminal one live line rewritten every `interval_s`, elsewhere (a
+// log, CI) a plain line every `plain_interval_s`; the final line always once anything was shown.
+class ProgressLine {
+ public:
+  explicit ProgressLine(std::FILE* out = stderr, double interval_s = 0.2, double delay_s = 1.0,
+                        double plain_interval_s = 10.0);
+  void restart();
+  double elapsed() const;
+  // Whether a line is due now (call show then).
+  bool due() const;
+  void show(const std::string& text, bool final = false);
+
+ private:
+  std::FILE* out_;
+  double interval_, delay_, plain_interval_;
+  bool live_ = false, printed_ = false, open_ = false;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+// The progress of a transient on a stream: stage, simulated time over the end time, IDA steps,
+// the steady measure, elapsed and estimated remaining wall time. Silent for the first
+// `delay_s` of wall time (a short run prints nothing); then on a terminal one live line
+// rewritten every `interval_s`, elsewhere (a log, CI) a plain line every `plain_interval_s`, and
+// a last line at the end.
 class ProgressReporter final : public Observer {
  public:
-  explicit ProgressReporter(std::FILE* out = stderr, double interval_s = 1.0) : out_(out), interval_(interval_s) {}
+  explicit ProgressReporter(std::FILE* out = stderr, double interval_s = 0.2, double delay_s = 1.0,
+                            double plain_interval_s = 10.0);
   void begin(const TimeLoop& loop) override;
   bool after_step(double t, const double* y, const double* yp) override;
   void end(double t, const double* y, const double* yp) override;
 
  private:
-  void print(double t, const double* yp, const char* tag);
-  std::FILE* out_;
-  double interval_;
+  void print(double t, const double* yp, bool final);
+  ProgressLine line_;
   const TimeLoop* loop_ = nullptr;
   long steps_ = 0;
-  std::chrono::steady_clock::time_point start_, last_;
 };
 
 }  // namespace ngf

@@ -18,6 +18,7 @@
 #include "ngf/model/antiplane_model.hpp"
 #include "ngf/scenes/scene.hpp"
 #include "ngf/sim/observers.hpp"
+#include "ngf/sim/protocol.hpp"
 #include "ngf/solvers/ida_driver.hpp"
 #include "ngf/solvers/kinsol_driver.hpp"
 
@@ -56,6 +57,16 @@ class Simulation {
   void add_observer(std::shared_ptr<Observer> obs);
   // Before setup(): print transient progress to stderr.
   void report_progress(bool on) { progress_ = on; }
+  // Before solve(): the time, wall travel, stage and its start time to start a transient at (a
+  // restart from a checkpoint; stage -1: the stage of time t in the plan).
+  void set_start_time(double t, double travel = 0.0, long stage = -1, double stage_start = 0.0) {
+    t_begin_ = t;
+    travel_start_ = travel;
+    resume_stage_ = stage;
+    resume_stage_start_ = stage_start;
+  }
+  // Before solve(): where output.checkpoint_s / checkpoint_steps write the checkpoint.
+  void set_checkpoint_path(std::string path) { checkpoint_path_ = std::move(path); }
 
   const CaseConfig& config() const { return c_; }
   const Scene& scene() const { return *scene_; }
@@ -78,7 +89,11 @@ class Simulation {
   Sequenced steady_sequenced(const GridSize& g, Form form, const SceneGrid& sg, const AntiPlaneModel& model) const;
   void solve_steady();
   void solve_transient();
-  void finish_transient(const IdaResult& r, bool arrested, bool steady);
+  void finish_transient(double t, bool arrested, bool steady);
+  void maybe_checkpoint(double t, const double* y, double travel, std::size_t stage, double stage_start, long steps,
+                        std::chrono::steady_clock::time_point& last) const;
+  void write_checkpoint(const std::string& path, const std::vector<double>& y, double t, double travel,
+                        std::size_t stage, double stage_start) const;
   double residual_tolerance() const;
   void fill_summary(nlohmann::json& s, double seconds) const;
   void fill_data(ResultData& d, const Fields& f, double seconds) const;
@@ -93,6 +108,22 @@ class Simulation {
   std::vector<SolvedLevel> levels_;  // the coarser sequencing levels, coarsest first (Richardson, extrapolation)
   std::vector<std::shared_ptr<Observer>> observers_;
   std::unique_ptr<TimeLoop> loop_;
+  std::unique_ptr<Protocol> protocol_;
+  std::unique_ptr<ProtocolLoads> loads_;
+  nlohmann::json stage_report_;                 // per stage of a transient (summary.json "stages")
+  std::vector<ResultData::Field> stage_data_;   // the same in /stages
+  double t_begin_ = 0.0, travel_start_ = 0.0, travel_final_ = 0.0;  // the start of a transient (a restart)
+  long resume_stage_ = -1;
+  double resume_stage_start_ = 0.0;
+  std::string checkpoint_path_;
+  mutable std::unique_ptr<Scene> report_scene_;
+  struct SteadyProgress {
+    ProgressLine line;
+    std::string level, levels;
+    long evals = 0;
+  };
+  std::shared_ptr<SteadyProgress> steady_progress_;
+  const Scene& report_scene() const;
   std::vector<double> y0_, y_, y_ida_;
   bool y0_given_ = false, progress_ = false;
   bool set_up_ = false, solved_ = false, verified_ = false;

@@ -2,6 +2,7 @@
 // values by IDACalcIC, output at requested times, a per-step monitor that may stop the run.
 #pragma once
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,40 @@ struct IdaResult {
   double t = 0.0;
   bool stopped_by_monitor = false;
   SolverStats stats;
+};
+
+// An IDA integration in segments: the stages of a schedule run one after another on one session,
+// each from consistent initial values at its start, and no step crosses a segment's end.
+class IdaSession {
+ public:
+  // opt: rtol, atol, max_steps (over all segments), h_init; t_end and output_times are not used.
+  IdaSession(const DaeSystem& sys, const IdaOptions& opt);
+  ~IdaSession();
+  IdaSession(const IdaSession&) = delete;
+  IdaSession& operator=(const IdaSession&) = delete;
+
+  // Solves the algebraic unknowns of a state in place for its differential ones.
+  using AlgebraicSolve = std::function<void(double* y)>;
+  // (Re)starts at time t from y: the differential part is kept, the algebraic part and y' come
+  // from `solve_algebraic` and the residual (exact) when given, else from IDACalcIC with the
+  // system as it is now (its trial step towards t_next > t). The BDF history restarts at order 1.
+  // Throws SolverError as integrate() does.
+  void start(double t, const std::vector<double>& y, double t_next, const AlgebraicSolve& solve_algebraic = {});
+  // Steps to t_stop exactly and never beyond (IDASetStopTime), calls on_output at each of
+  // `outputs` (increasing; those at or before t() get the current state) as it is passed, and
+  // monitor after every step (true stops there). Returns true if the monitor stopped it.
+  bool advance(double t_stop, const std::vector<double>& outputs, const OutputFn& on_output = {},
+               const MonitorFn& monitor = {});
+
+  double t() const;
+  const double* y() const;
+  const double* yp() const;
+  long size() const;
+  SolverStats stats() const;  // all segments so far
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> p_;
 };
 
 // Integrates from t = 0 and y0 (differential part given; algebraic part and y' computed by

@@ -29,6 +29,8 @@ struct KinsolOptions {
   // steady_solve: Newton first, continuation as the fallback (auto); Newton only; continuation
   // from the first guess.
   enum class Method { automatic, newton, ptc } method = Method::automatic;
+  // Optional: told of every residual evaluation (F of the state tried), for progress output.
+  std::function<void(const double* F, long size)> on_residual;
 };
 
 struct KinsolResult {

@@ -10,7 +10,7 @@ namespace ngf {
 
 // Runs every member; returns the number of members that failed (their errors are in the table).
 // Throws InputError, after the table is written, if a member's run refused its input.
-// `threads` <= 0: one per hardware thread.
-int run_series(const CaseConfig& base, const std::string& dir, int threads = 0);
+// `threads` <= 0: one per hardware thread. `progress`: members done and running on stderr.
+int run_series(const CaseConfig& base, const std::string& dir, int threads = 0, bool progress = false);
 
 }  // namespace ngf
