@@ -1,13 +1,18 @@
 // Tests of the XDMF writer: the text is parsed by a small self-contained XML parser and checked
-// (dimensions, fields, file references, temporal hyperslabs); bad input throws; writes are atomic.
+// (dimensions, fields, file references, the two forms of each time slice, times); bad input
+// throws; writes are atomic. tests/paraview/check_paraview.py opens real results in ParaView.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cctype>
+#include <cstddef>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <memory>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -182,6 +187,31 @@ std::vector<double> numbers(const std::string& s) {
   return v;
 }
 
+std::vector<std::size_t> sizes(const std::string& s) {
+  std::vector<std::size_t> v;
+  for (double d : numbers(s)) v.push_back(static_cast<std::size_t>(d));
+  return v;
+}
+
+std::size_t product(const std::vector<std::size_t>& v) {
+  return std::accumulate(v.begin(), v.end(), std::size_t{1}, std::multiplies<>());
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::size_t b = 0;
+  for (std::size_t e; (e = s.find(sep, b)) != std::string::npos; b = e + 1) parts.push_back(s.substr(b, e - b));
+  parts.push_back(s.substr(b));
+  return parts;
+}
+
+// The element names of a node's children, in order.
+std::vector<std::string> child_names(const Node& n) {
+  std::vector<std::string> v;
+  for (const auto& c : n.children) v.push_back(c->name);
+  return v;
+}
+
 // ---- fixtures ----
 ngf::XdmfGrid2D small_grid() {
   ngf::XdmfGrid2D g;
@@ -199,19 +229,154 @@ ngf::XdmfGrid2D series_grid() {
   return g;
 }
 
+// A 1D result of 5 cells as a column.
+ngf::XdmfGrid2D column_grid(bool series) {
+  ngf::XdmfGrid2D g;
+  g.h5_file = "annular.h5";
+  ngf::set_column(g, {0.02, 0.021, 0.025, 0.03, 0.045, 0.06}, "r");
+  g.cell_fields = {"/fields/w", "/fields/w_norm", "/fields/g"};
+  if (series) {
+    g.series_fields = {"/series/w", "/series/g"};
+    g.times = {0.0, 1e-3, 0.5};
+  }
+  return g;
+}
+
+// The shape of one field as stored: (ny, nx), or (ny) for a column.
+std::vector<std::size_t> field_shape(const ngf::XdmfGrid2D& g) {
+  const std::size_t nx = g.x_faces.size() - 1, ny = g.y_faces.size() - 1;
+  return g.column ? std::vector<std::size_t>{ny} : std::vector<std::size_t>{ny, nx};
+}
+
+std::size_t cells(const ngf::XdmfGrid2D& g) { return (g.x_faces.size() - 1) * (g.y_faces.size() - 1); }
+
 void check_mesh(const Node& grid, const ngf::XdmfGrid2D& g) {
   const Node& topo = grid.one("Topology");
   EXPECT_EQ(topo.at("TopologyType"), "2DRectMesh");
-  EXPECT_EQ(topo.at("Dimensions"), "3 4");
+  EXPECT_EQ(sizes(topo.at("Dimensions")), (std::vector<std::size_t>{g.y_faces.size(), g.x_faces.size()}));
   const Node& geo = grid.one("Geometry");
   EXPECT_EQ(geo.at("GeometryType"), "VXVY");
   const auto items = geo.all("DataItem");
   ASSERT_EQ(items.size(), 2u);
   EXPECT_EQ(items[0]->at("Format"), "XML");
-  EXPECT_EQ(items[0]->at("Dimensions"), "4");
-  EXPECT_EQ(items[1]->at("Dimensions"), "3");
+  EXPECT_EQ(items[0]->at("Dimensions"), std::to_string(g.x_faces.size()));
+  EXPECT_EQ(items[1]->at("Dimensions"), std::to_string(g.y_faces.size()));
+  EXPECT_EQ(items[0]->at("Name"), g.x_name);
+  EXPECT_EQ(items[1]->at("Name"), g.y_name);
   EXPECT_EQ(numbers(items[0]->text), g.x_faces);  // exact: full precision round trip
   EXPECT_EQ(numbers(items[1]->text), g.y_faces);
+}
+
+// A whole dataset: <Attribute><DataItem Format="HDF" Dimensions=field shape>file:path</DataItem>.
+void check_field_attribute(const Node& a, const ngf::XdmfGrid2D& g, const std::string& name, const std::string& path) {
+  EXPECT_EQ(a.at("Name"), name);
+  EXPECT_EQ(a.at("AttributeType"), "Scalar");
+  EXPECT_EQ(a.at("Center"), "Cell");
+  EXPECT_EQ(child_names(a), std::vector<std::string>{"DataItem"});
+  const Node& d = a.one("DataItem");
+  EXPECT_EQ(d.attr("ItemType"), nullptr);
+  EXPECT_EQ(d.at("Format"), "HDF");
+  EXPECT_EQ(d.at("NumberType"), "Float");
+  EXPECT_EQ(d.at("Precision"), "8");
+  EXPECT_EQ(sizes(d.at("Dimensions")), field_shape(g));
+  EXPECT_EQ(product(sizes(d.at("Dimensions"))), cells(g));
+  EXPECT_EQ(trim(d.text), g.h5_file + ":" + path);
+}
+
+// Time slice k of an (nt, <field shape>) dataset: a Function over an HDF DataItem with a selection
+// (the Xdmf3 readers' form), then a HyperSlab (the Xdmf2 reader's); both select the same values.
+void check_snapshot_attribute(const Node& a, const ngf::XdmfGrid2D& g, const std::string& name,
+                              const std::string& path, std::size_t k) {
+  const auto shape = field_shape(g);
+  const std::size_t rank = shape.size(), nt = g.times.size();
+  std::vector<std::size_t> start(rank + 1, 0), stride(rank + 1, 1), count{1}, source{nt};
+  start[0] = k;
+  count.insert(count.end(), shape.begin(), shape.end());
+  source.insert(source.end(), shape.begin(), shape.end());
+
+  EXPECT_EQ(a.at("Name"), name);
+  EXPECT_EQ(a.at("Center"), "Cell");
+  ASSERT_EQ(child_names(a), (std::vector<std::string>{"Function", "DataItem"})) << "the order matters to the readers";
+
+  const Node& fn = a.one("Function");
+  EXPECT_EQ(fn.at("ItemType"), "Function");
+  EXPECT_EQ(fn.at("Function"), "$0");
+  EXPECT_EQ(fn.at("Expression"), "X");
+  EXPECT_EQ(fn.at("VariableNames"), "X");
+  EXPECT_EQ(sizes(fn.at("Dimensions")), shape);
+  const Node& sel = fn.one("DataItem");
+  EXPECT_EQ(sel.at("Format"), "HDF");
+  EXPECT_EQ(sel.at("Precision"), "8");
+  EXPECT_EQ(sizes(sel.at("Dimensions")), count);
+  const auto content = split(trim(sel.text), '|');
+  ASSERT_EQ(content.size(), 2u) << sel.text;
+  EXPECT_EQ(content[0], g.h5_file + ":" + path);
+  const auto parts = split(content[1], ':');
+  ASSERT_EQ(parts.size(), 4u) << "start:stride:count:dataspace, got " << content[1];
+  EXPECT_EQ(sizes(parts[0]), start) << "start of slice " << k;
+  EXPECT_EQ(sizes(parts[1]), stride);
+  EXPECT_EQ(sizes(parts[2]), count);
+  EXPECT_EQ(sizes(parts[3]), source);
+  EXPECT_EQ(product(sizes(parts[2])), cells(g));
+
+  const Node& slab = a.one("DataItem");
+  EXPECT_EQ(slab.at("ItemType"), "HyperSlab");
+  EXPECT_EQ(sizes(slab.at("Dimensions")), shape) << "the result's shape, without the time axis";
+  EXPECT_EQ(product(sizes(slab.at("Dimensions"))), cells(g));
+  const auto items = slab.all("DataItem");
+  ASSERT_EQ(items.size(), 2u);
+  EXPECT_EQ(items[0]->at("Format"), "XML");
+  EXPECT_EQ(items[0]->at("NumberType"), "Int");
+  EXPECT_EQ(sizes(items[0]->at("Dimensions")), (std::vector<std::size_t>{3, rank + 1}));
+  std::vector<std::size_t> sss = start;
+  sss.insert(sss.end(), stride.begin(), stride.end());
+  sss.insert(sss.end(), count.begin(), count.end());
+  EXPECT_EQ(sizes(items[0]->text), sss) << "start/stride/count of slice " << k;
+  EXPECT_EQ(items[1]->at("Format"), "HDF");
+  EXPECT_EQ(items[1]->at("Precision"), "8");
+  EXPECT_EQ(sizes(items[1]->at("Dimensions")), source);
+  EXPECT_EQ(trim(items[1]->text), g.h5_file + ":" + path);
+}
+
+// The whole text of a transient: the snapshots' temporal collection, then the final fields' one.
+void check_transient(const std::string& text, const ngf::XdmfGrid2D& g, const std::vector<std::string>& cell_names,
+                     const std::vector<std::string>& series_names) {
+  std::unique_ptr<Node> root;
+  ASSERT_NO_THROW(root = parse_xml(text)) << text;
+  const auto grids = root->one("Domain").all("Grid");
+  ASSERT_EQ(grids.size(), 2u);
+  const std::size_t nt = g.times.size();
+
+  const Node& series = *grids[0];
+  EXPECT_EQ(series.at("Name"), "series");
+  EXPECT_EQ(series.at("GridType"), "Collection");
+  EXPECT_EQ(series.at("CollectionType"), "Temporal");
+  const auto steps = series.all("Grid");
+  ASSERT_EQ(steps.size(), nt);
+  std::vector<double> listed;
+  for (std::size_t k = 0; k < nt; ++k) {
+    SCOPED_TRACE("snapshot " + std::to_string(k));
+    const Node& s = *steps[k];
+    EXPECT_EQ(s.at("GridType"), "Uniform");
+    listed.push_back(std::stod(s.one("Time").at("Value")));
+    check_mesh(s, g);
+    const auto attrs = s.all("Attribute");
+    ASSERT_EQ(attrs.size(), g.series_fields.size());
+    for (std::size_t i = 0; i < attrs.size(); ++i) check_snapshot_attribute(*attrs[i], g, series_names[i], g.series_fields[i], k);
+  }
+  EXPECT_EQ(listed, g.times) << "every output time, exactly";
+
+  const Node& fields = *grids[1];
+  EXPECT_EQ(fields.at("Name"), "fields");
+  EXPECT_EQ(fields.at("GridType"), "Collection");
+  EXPECT_EQ(fields.at("CollectionType"), "Temporal");
+  const Node& last = fields.one("Grid");
+  EXPECT_EQ(last.at("GridType"), "Uniform");
+  EXPECT_EQ(std::stod(last.one("Time").at("Value")), g.times.back()) << "the final fields at the last output time";
+  check_mesh(last, g);
+  const auto attrs = last.all("Attribute");
+  ASSERT_EQ(attrs.size(), g.cell_fields.size());
+  for (std::size_t i = 0; i < attrs.size(); ++i) check_field_attribute(*attrs[i], g, cell_names[i], g.cell_fields[i]);
 }
 
 bool have_python_module(const std::string& mod) {
@@ -268,23 +433,16 @@ TEST(Xdmf, SteadyGridIsWellFormedWithRightDimensions) {
   ASSERT_EQ(grids.size(), 1u) << "no temporal collection without series";
   const Node& grid = *grids[0];
   EXPECT_EQ(grid.at("GridType"), "Uniform");
-  EXPECT_FALSE(grid.at("Name").empty());
+  EXPECT_EQ(grid.at("Name"), "fields");
+  EXPECT_TRUE(grid.all("Time").empty());
   check_mesh(grid, g);
+  EXPECT_EQ(grid.one("Topology").at("Dimensions"), "3 4");
 
   const auto attrs = grid.all("Attribute");
   ASSERT_EQ(attrs.size(), g.cell_fields.size());
   const std::vector<std::string> names = {"w", "w_norm", "g", "mu"};
-  for (std::size_t i = 0; i < attrs.size(); ++i) {
-    EXPECT_EQ(attrs[i]->at("Name"), names[i]);
-    EXPECT_EQ(attrs[i]->at("AttributeType"), "Scalar");
-    EXPECT_EQ(attrs[i]->at("Center"), "Cell");
-    const Node& d = attrs[i]->one("DataItem");
-    EXPECT_EQ(d.at("Format"), "HDF");
-    EXPECT_EQ(d.at("NumberType"), "Float");
-    EXPECT_EQ(d.at("Precision"), "8");
-    EXPECT_EQ(d.at("Dimensions"), "2 3");
-    EXPECT_EQ(trim(d.text), "split_bottom.h5:" + g.cell_fields[i]);
-  }
+  for (std::size_t i = 0; i < attrs.size(); ++i) check_field_attribute(*attrs[i], g, names[i], g.cell_fields[i]);
+  EXPECT_EQ(attrs[0]->one("DataItem").at("Dimensions"), "2 3");
   // every field referenced exactly once
   for (const auto& f : g.cell_fields) {
     std::size_t count = 0;
@@ -292,6 +450,7 @@ TEST(Xdmf, SteadyGridIsWellFormedWithRightDimensions) {
     EXPECT_EQ(count, 1u) << f;
   }
   EXPECT_EQ(text.find("Temporal"), std::string::npos);
+  EXPECT_EQ(text.find("HyperSlab"), std::string::npos);
 }
 
 TEST(Xdmf, NoFieldsStillGivesAMesh) {
@@ -330,43 +489,55 @@ TEST(Xdmf, SameLastComponentGivesDistinctNames) {
 TEST(Xdmf, TemporalCollectionSelectsTimeSlices) {
   const auto g = series_grid();
   const std::string text = ngf::xdmf_text(g);
-  std::unique_ptr<Node> root;
-  ASSERT_NO_THROW(root = parse_xml(text)) << text;
-  const auto grids = root->one("Domain").all("Grid");
-  ASSERT_EQ(grids.size(), 2u);
-  EXPECT_EQ(grids[0]->at("GridType"), "Uniform");
-  EXPECT_EQ(grids[0]->all("Attribute").size(), g.cell_fields.size());
-  const Node& coll = *grids[1];
-  EXPECT_EQ(coll.at("GridType"), "Collection");
-  EXPECT_EQ(coll.at("CollectionType"), "Temporal");
-  const auto steps = coll.all("Grid");
-  const std::size_t nt = g.times.size();
-  ASSERT_EQ(steps.size(), nt);
-  for (std::size_t k = 0; k < nt; ++k) {
-    const Node& s = *steps[k];
-    EXPECT_EQ(s.at("GridType"), "Uniform");
-    EXPECT_EQ(std::stod(s.one("Time").at("Value")), g.times[k]) << k;  // exact
-    check_mesh(s, g);
-    const auto attrs = s.all("Attribute");
-    ASSERT_EQ(attrs.size(), g.series_fields.size());
-    for (std::size_t i = 0; i < attrs.size(); ++i) {
-      EXPECT_EQ(attrs[i]->at("Name"), i == 0 ? "w" : "g");
-      EXPECT_EQ(attrs[i]->at("Center"), "Cell");
-      const Node& slab = attrs[i]->one("DataItem");
-      EXPECT_EQ(slab.at("ItemType"), "HyperSlab");
-      EXPECT_EQ(slab.at("Dimensions"), "1 2 3");
-      const auto parts = slab.all("DataItem");
-      ASSERT_EQ(parts.size(), 2u);
-      EXPECT_EQ(parts[0]->at("Dimensions"), "3 3");
-      EXPECT_EQ(parts[0]->at("Format"), "XML");
-      const std::vector<double> sel = {double(k), 0, 0, 1, 1, 1, 1, 2, 3};
-      EXPECT_EQ(numbers(parts[0]->text), sel) << "start/stride/count of slice " << k;
-      EXPECT_EQ(parts[1]->at("Format"), "HDF");
-      EXPECT_EQ(parts[1]->at("Precision"), "8");
-      EXPECT_EQ(parts[1]->at("Dimensions"), "4 2 3");
-      EXPECT_EQ(trim(parts[1]->text), "split_bottom.h5:" + g.series_fields[i]);
-    }
-  }
+  check_transient(text, g, {"w", "w_norm", "g", "mu"}, {"w", "g"});
+  // the slices of the 2 x 3 grid in the 4 x 2 x 3 datasets, spelled out once
+  EXPECT_NE(text.find("split_bottom.h5:/series/g|3 0 0:1 1 1:1 2 3:4 2 3</DataItem>"), std::string::npos) << text;
+  EXPECT_NE(text.find("<DataItem ItemType=\"HyperSlab\" Dimensions=\"2 3\">"), std::string::npos);
+  EXPECT_NE(text.find(">3 0 0 1 1 1 1 2 3</DataItem>"), std::string::npos);
+  EXPECT_EQ(text.find("Dimensions=\"1 2 3\" Type"), std::string::npos) << "no HyperSlab of shape 1 x ny x nx";
+}
+
+TEST(Xdmf, OneSnapshotIsAlsoATemporalCollection) {
+  auto g = series_grid();
+  g.times = {0.25};
+  check_transient(ngf::xdmf_text(g), g, {"w", "w_norm", "g", "mu"}, {"w", "g"});
+}
+
+// ---- 1D results: a column one cell wide ----
+TEST(Xdmf, SetColumnMakesAMeshOneCellWide) {
+  const auto g = column_grid(false);
+  EXPECT_TRUE(g.column);
+  EXPECT_EQ(g.y_faces, (std::vector<double>{0.02, 0.021, 0.025, 0.03, 0.045, 0.06}));
+  EXPECT_EQ(g.y_name, "r");
+  ASSERT_EQ(g.x_faces.size(), 2u);
+  EXPECT_EQ(g.x_faces[0], 0.0);
+  EXPECT_DOUBLE_EQ(g.x_faces[1], 0.004);  // a tenth of the length
+  ngf::XdmfGrid2D h;
+  ngf::set_column(h, {}, "y");  // no faces: no width from them; validation reports the faces
+  EXPECT_EQ(h.x_faces.size(), 2u);
+  h.h5_file = "x.h5";
+  EXPECT_THROW((void)ngf::xdmf_text(h), std::invalid_argument);
+}
+
+TEST(Xdmf, SteadyColumnReadsWholeOneDimensionalDatasets) {
+  const auto g = column_grid(false);
+  const auto root = parse_xml(ngf::xdmf_text(g));
+  const Node& grid = root->one("Domain").one("Grid");
+  check_mesh(grid, g);
+  EXPECT_EQ(grid.one("Topology").at("Dimensions"), "6 2");
+  const auto attrs = grid.all("Attribute");
+  ASSERT_EQ(attrs.size(), 3u);
+  for (std::size_t i = 0; i < attrs.size(); ++i)
+    check_field_attribute(*attrs[i], g, std::vector<std::string>{"w", "w_norm", "g"}[i], g.cell_fields[i]);
+  EXPECT_EQ(attrs[0]->one("DataItem").at("Dimensions"), "5");
+}
+
+TEST(Xdmf, TransientColumnSelectsRowsOfTheSeries) {
+  const auto g = column_grid(true);
+  const std::string text = ngf::xdmf_text(g);
+  check_transient(text, g, {"w", "w_norm", "g"}, {"w", "g"});
+  EXPECT_NE(text.find("annular.h5:/series/w|2 0:1 1:1 5:3 5</DataItem>"), std::string::npos) << text;
+  EXPECT_NE(text.find(">2 0 1 1 1 5</DataItem>"), std::string::npos);
 }
 
 // ---- bad input ----
@@ -417,6 +588,19 @@ TEST(Xdmf, BadInputThrowsInvalidArgument) {
   g = small_grid();
   g.cell_fields.push_back("/fields/w");
   expect_bad(g, "more than once");
+  // the readers split "file:/path|selection" at ':' and '|'
+  g = small_grid();
+  g.h5_file = "c:result.h5";
+  expect_bad(g, "separator");
+  g = series_grid();
+  g.series_fields[0] = "/series/w|x";
+  expect_bad(g, "separator");
+  g = small_grid();
+  g.h5_file = "a\nb.h5";
+  expect_bad(g, "control character");
+  g = column_grid(false);
+  g.x_faces = {0.0, 0.1, 0.2};
+  expect_bad(g, "one cell wide");
 }
 
 // ---- writing ----
@@ -453,41 +637,76 @@ TEST_F(XdmfFileTest, UnwritableDirectoryThrowsRuntimeError) {
 // ---- optional cross-checks with the system Python (skipped when unavailable) ----
 TEST_F(XdmfFileTest, PythonXmlParserAccepts) {
   if (!have_python_module("xml.etree.ElementTree")) GTEST_SKIP() << "/usr/bin/python3 with xml.etree not available";
-  const fs::path p = dir_ / "case.xdmf";
-  ngf::write_xdmf(p.string(), series_grid());
-  const std::string cmd = "/usr/bin/python3 -c 'import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])' '" +
-                          p.string() + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  for (const auto& g : {series_grid(), column_grid(true)}) {
+    const fs::path p = dir_ / "case.xdmf";
+    ngf::write_xdmf(p.string(), g);
+    const std::string cmd = "/usr/bin/python3 -c 'import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])' '" +
+                            p.string() + "'";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+  }
 }
 
+// Every HDF reference names a dataset of the right shape, and every selection lies inside it.
 TEST_F(XdmfFileTest, ReferencedDatasetsExistWithMatchingShapes) {
   if (!have_python_module("h5py") || !have_python_module("numpy")) GTEST_SKIP() << "h5py not available";
-  const auto g = series_grid();
-  const fs::path h5 = dir_ / g.h5_file;
-  const fs::path xdmf = dir_ / "split_bottom.xdmf";
-  ngf::write_xdmf(xdmf.string(), g);
-  // An h5 file with the documented 2D layout: fields (nz, nr), series (nt, nz, nr).
   const fs::path script = dir_ / "check.py";
   write(script, R"PY(
-import sys, os, re, h5py, numpy as np, xml.etree.ElementTree as E
-xdmf, h5 = sys.argv[1], sys.argv[2]
-with h5py.File(h5, "w") as f:
+import sys, os, h5py, numpy as np, xml.etree.ElementTree as E
+xdmf, h5, shape = sys.argv[1], sys.argv[2], tuple(int(x) for x in sys.argv[3].split(","))
+nt = 4
+with h5py.File(h5, "w") as f:  # the documented layout: fields <shape>, series (nt, <shape>)
     for n in ["w", "w_norm", "g", "mu"]:
-        f["fields/" + n] = np.zeros((2, 3))
+        f["fields/" + n] = np.zeros(shape)
     for n in ["w", "g"]:
-        f["series/" + n] = np.zeros((4, 2, 3))
+        f["series/" + n] = np.zeros((nt,) + shape)
+ints = lambda s: tuple(int(x) for x in s.split())
 bad = 0
+def problem(*what):
+    global bad
+    print("bad:", *what); bad += 1
 with h5py.File(h5, "r") as f:
-    for d in E.parse(xdmf).iter("DataItem"):
+    root = E.parse(xdmf).getroot()
+    for slab in root.iter("DataItem"):  # HyperSlabs: the start/stride/count inside the source
+        if slab.get("ItemType") != "HyperSlab":
+            continue
+        sel, src = list(slab)
+        start, stride, count = np.array(ints(sel.text)).reshape(3, -1)
+        path = src.text.strip().split(":", 1)[1]
+        if path not in f or np.any(start + (count - 1) * stride >= np.array(f[path].shape)):
+            problem("selection outside the dataset", sel.text, src.text)
+        if np.prod(count) != np.prod(ints(slab.get("Dimensions"))):
+            problem("HyperSlab result size", slab.get("Dimensions"), sel.text)
+    for d in root.iter("DataItem"):  # HDF references: whole datasets, or "|start:stride:count:dataspace"
         if d.get("Format") != "HDF":
             continue
-        name, path = d.text.strip().split(":", 1)
-        dims = tuple(int(x) for x in d.get("Dimensions").split())
-        if not os.path.exists(os.path.join(os.path.dirname(xdmf), name)) or path not in f \
-                or f[path].shape != dims:
-            print("bad reference:", d.text.strip(), dims); bad += 1
+        content = d.text.strip().split("|")
+        name, path = content[0].split(":", 1)
+        dims = ints(d.get("Dimensions"))
+        if not os.path.exists(os.path.join(os.path.dirname(xdmf), name)) or path not in f:
+            problem("no dataset", d.text); continue
+        if len(content) == 1:
+            if f[path].shape != dims:
+                problem("shape", d.text, dims, f[path].shape)
+        else:
+            start, stride, count, space = (np.array(ints(p)) for p in content[1].split(":"))
+            if tuple(space) != f[path].shape or tuple(count) != dims or np.any(start + (count - 1) * stride >= space):
+                problem("selection", d.text, dims, f[path].shape)
 sys.exit(1 if bad else 0)
 )PY");
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + xdmf.string() + "' '" + h5.string() + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  for (const auto& g : {series_grid(), column_grid(true)}) {
+    SCOPED_TRACE(g.h5_file);
+    auto grid = g;
+    grid.times = {0.0, 0.1, 0.2, 0.3};  // nt = 4, as the script writes
+    const fs::path h5 = dir_ / grid.h5_file;
+    const fs::path xdmf = dir_ / "case.xdmf";
+    ngf::write_xdmf(xdmf.string(), grid);
+    std::string shape;
+    for (std::size_t n : field_shape(grid)) {
+      if (!shape.empty()) shape += ',';
+      shape += std::to_string(n);
+    }
+    const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + xdmf.string() + "' '" + h5.string() +
+                            "' " + shape;
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+  }
 }

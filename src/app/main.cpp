@@ -144,7 +144,10 @@ int cmd_run(const Options& o, Target& t) {
     return 0;
   }
   t.out->check_names(ngf::result_file_names(c.name), "case.name");
-  const ngf::RunResult r = ngf::run_and_write(c, t.out->staging(), !o.quiet, t.out->run_id());
+  // a checkpoint lives beside the output directory: the directory itself is replaced only at the end
+  std::string target = t.dir;
+  while (target.size() > 1 && target.back() == '/') target.pop_back();
+  const ngf::RunResult r = ngf::run_and_write(c, t.out->staging(), !o.quiet, t.out->run_id(), target + ".checkpoint.h5");
   t.out->commit();
   std::cout << ngf::summary_text(r.summary);
   std::cout << fmt::format("  {:<22} {}/{}.h5, {}/summary.json\n", "output", t.dir, t.name, t.dir);

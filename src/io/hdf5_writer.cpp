@@ -1,6 +1,7 @@
 // Writes a run's result file in the HDF5 schema of docs/output.md (HDF5 C API), and text files,
 // atomically: everything goes to `path + ".partial"`, renamed to `path` only when complete.
 #include "ngf/io/hdf5_writer.hpp"
+#include "ngf/io/state_reader.hpp"
 
 #include <hdf5.h>
 
@@ -335,8 +336,8 @@ void rename_into_place(const std::string& from, const std::string& to) {
 
 void write_hdf5(const std::string& path, const ResultData& data) {
   // Debian's serial HDF5 is not thread-safe; series members write from several threads.
-  static std::mutex hdf5_mutex;
-  const std::lock_guard<std::mutex> lock(hdf5_mutex);
+  // one lock with the reader (io/state_reader.hpp): the library is not thread-safe
+  const std::lock_guard<std::mutex> lock(hdf5_mutex());
   validate(path, data);
   const std::string partial = path + ".partial";
   SilenceHdf5Errors silence;

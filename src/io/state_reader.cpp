@@ -330,6 +330,10 @@ StoredState read_file(const std::string& path, const StateSelector& which) {
     take_fields(r, "/fields", r.read("/fields/w", n), r.read("/fields/g", n), s.nx, s);
     if (const auto t = r.double_attr("t_final")) s.time = *t;
     else if (s.mode != "steady" && !times.empty()) s.time = times.back();
+    // where a transient stood (a checkpoint's stage; the travel of its driving wall)
+    s.wall_travel = r.double_attr("wall_travel");
+    s.stage_start = r.double_attr("stage_start");
+    if (const auto k = r.double_attr("stage")) s.stage = static_cast<long>(*k);
     s.snapshot = -1;
     s.description = s.mode == "steady" ? fmt::format("'{}': the final fields (a steady result)", path)
                                        : fmt::format("'{}': the final fields (t = {:.6g} s)", path, s.time);

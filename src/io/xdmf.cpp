@@ -1,6 +1,6 @@
-// XDMF 3 text for a result: a 2DRectMesh of the cell faces with cell-centred HDF5 attributes,
-// plus, for a transient, temporal collections of the final fields and of the snapshots, which are
-// time slices of (nt, <field shape>) series datasets.
+// XDMF 3 text for a result: a 2DRectMesh of the cell faces with cell-centred HDF5 attributes;
+// for a transient, temporal collections of the snapshots, time slices of (nt, <field shape>)
+// series datasets, and of the final fields.
 //
 // What ParaView 5.11's two XDMF readers accept (checked by tests/paraview/check_paraview.py):
 // - a whole dataset as a plain HDF DataItem: both readers;
@@ -13,7 +13,7 @@
 // evaluates it when parsing, so its type is known; Xdmf2 does not know the element and looks
 // further), then the HyperSlab. Each reader takes the first child it can read as the data.
 // The Xdmf3 readers skip a grid without time in a file with time steps, so a transient's final
-// fields are a temporal collection of one grid at the last output time.
+// fields are a temporal collection of one grid at the last output time, after the snapshots' one.
 #include "ngf/io/xdmf.hpp"
 
 #include <fmt/core.h>
@@ -243,18 +243,9 @@ std::string xdmf_text(const XdmfGrid2D& g) {
       out += field_attribute(l, cell_names[i], g.cell_fields[i], "      ");
     out += "    </Grid>\n";
   } else {
-    out += "    <!-- The final fields are shown at the last output time. A snapshot's attribute gives its data\n"
-           "         twice: a Function over an HDF5 selection for the Xdmf3 readers, then a HyperSlab for the\n"
-           "         XDMF (Xdmf2) reader; each reader uses the first form it can read. -->\n";
-    out += "    <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    out += "      <Grid Name=\"fields\" GridType=\"Uniform\">\n";
-    out += fmt::format("        <Time Value=\"{:.17g}\"/>\n", g.times.back());
-    out += mesh_xml(g, "        ");
-    for (std::size_t i = 0; i < g.cell_fields.size(); ++i)
-      out += field_attribute(l, cell_names[i], g.cell_fields[i], "        ");
-    out += "      </Grid>\n";
-    out += "    </Grid>\n";
-
+    out += "    <!-- A snapshot's attribute gives its data twice: a Function over an HDF5 selection for the\n"
+           "         Xdmf3 readers, then a HyperSlab for the XDMF (Xdmf2) reader; each reader uses the first\n"
+           "         form it can read. The final fields are shown at the last output time. -->\n";
     const auto series_names = attribute_names(g.series_fields);
     out += "    <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (std::size_t k = 0; k < nt; ++k) {
@@ -265,6 +256,16 @@ std::string xdmf_text(const XdmfGrid2D& g) {
         out += snapshot_attribute(l, series_names[i], g.series_fields[i], k, "        ");
       out += "      </Grid>\n";
     }
+    out += "    </Grid>\n";
+
+    // After the series: the XDMF Reader finds no time steps when the first grid is this one.
+    out += "    <Grid Name=\"fields\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    out += "      <Grid Name=\"fields\" GridType=\"Uniform\">\n";
+    out += fmt::format("        <Time Value=\"{:.17g}\"/>\n", g.times.back());
+    out += mesh_xml(g, "        ");
+    for (std::size_t i = 0; i < g.cell_fields.size(); ++i)
+      out += field_attribute(l, cell_names[i], g.cell_fields[i], "        ");
+    out += "      </Grid>\n";
     out += "    </Grid>\n";
   }
 

@@ -77,10 +77,12 @@ void write_result(RunResult& r, const std::string& name, const std::string& dir,
   }
 }
 
-RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress, const std::string& run_id) {
+RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress, const std::string& run_id,
+                        const std::string& checkpoint) {
   const std::string id = run_id.empty() ? new_run_id() : run_id;
   Simulation sim(c);
   sim.report_progress(progress);
+  if (!checkpoint.empty()) sim.set_checkpoint_path(checkpoint);
   RunResult r;
   try {
     r = sim.run();

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "ngf/errors.hpp"
+#include "ngf/io/state_reader.hpp"
 #include "ngf/version.hpp"
 
 namespace ngf {
@@ -140,7 +141,10 @@ void Simulation::setup() {
   t_start_ = std::chrono::steady_clock::now();
   grid_ = std::make_unique<SceneGrid>(scene_->discretize());
   model_ = std::make_unique<AntiPlaneModel>(grid_->spec);
+  if (c_.initial.kind == InitialKind::file && !y0_given_) start_from_file();
   if (!y0_given_) y0_ = grid_->y0;
+  if (checkpoint_path_.empty() && (c_.output.checkpoint_s > 0.0 || c_.output.checkpoint_steps > 0))
+    checkpoint_path_ = (c_.output.dir.empty() ? "out/" + c_.name : c_.output.dir) + ".checkpoint.h5";
   if (static_cast<long>(y0_.size()) != model_->size())
     throw std::logic_error("Simulation: the initial state does not fit the grid");
   kopt_.ftol = c_.solver.ftol;
@@ -166,6 +170,59 @@ void Simulation::setup() {
     };
   }
   set_up_ = true;
+}
+
+// initial.kind = "file": the state of an earlier result or checkpoint, on this grid exactly or
+// carried to it conservatively (w and ln g, linear reconstruction; io/state_reader.hpp); with
+// initial.resume the run continues at that state's time, stage and wall travel.
+void Simulation::start_from_file() {
+  const auto& in = c_.initial;
+  const StateSelector sel = !std::isnan(in.time) ? StateSelector::nearest(in.time)
+                            : in.snapshot < 0    ? StateSelector::final_fields()
+                                                 : StateSelector::snapshot(in.snapshot);
+  const StoredState st = read_state(in.file, sel);
+  if (!st.scene.empty() && st.scene != to_string(c_.scene))
+    throw InputError(fmt::format("initial.file {}: a result of scene '{}'; this case is scene '{}'", st.description,
+                                 st.scene, to_string(c_.scene)));
+  const AntiPlaneModel& m = *model_;
+  CellFaces target{m.x_axis().faces(), m.one_dimensional() ? std::vector<double>{} : m.y_axis().faces()};
+  auto same = [](const std::vector<double>& a, const std::vector<double>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t k = 0; k < a.size(); ++k)
+      if (std::abs(a[k] - b[k]) > 1e-12 * std::max(std::abs(a[k]), std::abs(b[k])) + 1e-300) return false;
+    return true;
+  };
+  const bool same_grid = same(st.x_faces, target.x) && same(st.y_faces, target.y);
+  std::vector<double> w = st.w, ln_g = st.ln_g;
+  if (!same_grid) {
+    const RemappedState r = remap_state(st, target, m.spec().geometry, RemapEnds::linear);
+    w = r.w;
+    ln_g = r.ln_g;
+  }
+  y0_.assign(m.size(), 0.0);
+  for (int c = 0; c < m.cells(); ++c) {
+    y0_[AntiPlaneModel::iw(c)] = w[c];
+    y0_[AntiPlaneModel::iu(c)] = ln_g[c];
+  }
+  y0_given_ = true;
+  initial_note_ = same_grid ? "from " + st.description
+                            : fmt::format("from {}, carried conservatively from {} to {} cells", st.description,
+                                          st.cells(), m.cells());
+  if (in.resume) {
+    if (st.snapshot >= 0)
+      throw InputError(fmt::format("initial.resume = true continues from the final fields or a checkpoint (its stage and "
+                                   "wall travel are recorded there), not from a snapshot ({})", st.description));
+    const Protocol p(c_);
+    if (!(st.time < p.end()))
+      throw InputError(fmt::format("initial.resume = true: the state of {} is at t = {:.6g} s, at or after the end of this "
+                                   "run ({:.6g} s): nothing is left to run", st.description, st.time, p.end()));
+    const long stage = st.stage.value_or(-1);
+    if (stage >= static_cast<long>(p.stages().size()))
+      throw InputError(fmt::format("initial.resume = true: {} was written in stage {}; this case has {} stages",
+                                   st.description, stage + 1, p.stages().size()));
+    set_start_time(st.time, st.wall_travel.value_or(0.0), stage, st.stage_start.value_or(0.0));
+    initial_note_ += fmt::format(", resumed at t = {:.6g} s", st.time);
+  }
 }
 
 // Steady solve with grid sequencing: the solution on the scene's next coarser grid (itself found
@@ -229,7 +286,7 @@ void Simulation::solve_steady() {
         // a given state (a restart) is its own first guess: no coarser levels before it
         SceneGrid sg = *grid_;
         sg.y0 = y0_;
-        sg.initial_desc = "the given state";
+        sg.initial_desc = initial_note_.empty() ? "the given state" : initial_note_;
         sg.y0_is_estimate = false;
         r = finish_level(*model_, y0_, sg, kopt_, c_.material.t0, "", SolverStats{}, path_);
       } else {
@@ -478,7 +535,9 @@ void Simulation::write_checkpoint(const std::string& path, const std::vector<dou
 // (the largest changes of w, in units of the velocity scale, and of ln g are reported).
 void Simulation::finish_transient(double t, bool arrested, bool steady) {
   const std::string stages =
-      protocol_ && protocol_->scheduled() ? fmt::format(" through {} stages", stage_report_.size()) : "";
+      protocol_ && protocol_->scheduled()
+          ? fmt::format(" through {} stage{}", stage_report_.size(), stage_report_.size() == 1 ? "" : "s")
+          : "";
   if (arrested) {
     state_ = EndState::arrested;
     path_ = fmt::format("IDA{} to t = {:.6g} s; g collapsed towards 0 (arrest)", stages, t);
@@ -487,6 +546,7 @@ void Simulation::finish_transient(double t, bool arrested, bool steady) {
   if (c_.mode != Mode::transient_to_steady) {
     state_ = EndState::transient;
     path_ = fmt::format("IDA{} to t = {:.6g} s", stages, t);
+    if (!initial_note_.empty()) path_ += " (" + initial_note_ + ")";
     return;
   }
   if (!steady)
@@ -498,6 +558,7 @@ void Simulation::finish_transient(double t, bool arrested, bool steady) {
                           ? "lengthen the last stage of the schedule (its duration is the cap), or loosen solver.ss_tol"
                           : "raise solver.t_end, or loosen solver.ss_tol");
   path_ = fmt::format("IDA{} to steady state at t = {:.6g} s", stages, t);
+  if (!initial_note_.empty()) path_ += " (" + initial_note_ + ")";
   if (c_.solver.polish) {
     const KinsolResult k = kinsol_solve(*model_, y_, kopt_);
     kin_stats_ = k.stats;

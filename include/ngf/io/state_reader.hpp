@@ -3,6 +3,7 @@
 // initial.kind = "file" (a restart).
 #pragma once
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct StoredState {
   int snapshot = -1;                             // index in /series (0 .. snapshots - 1); -1: the final fields
   int snapshots = 0;                             // number of snapshots in the file
   std::string description;                       // e.g. "'out/a/annular.h5': snapshot 3 of 41 (t = 0.1 s)"
+  // The final fields of a transient or a checkpoint: root attributes wall_travel, stage, stage_start
+  std::optional<double> wall_travel, stage_start;
+  std::optional<long> stage;
 
   int cells() const { return nx * (ny == 0 ? 1 : ny); }
   CellFaces faces() const { return {x_faces, y_faces}; }

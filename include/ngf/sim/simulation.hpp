@@ -90,6 +90,7 @@ class Simulation {
   void solve_steady();
   void solve_transient();
   void finish_transient(double t, bool arrested, bool steady);
+  void start_from_file();
   void maybe_checkpoint(double t, const double* y, double travel, std::size_t stage, double stage_start, long steps,
                         std::chrono::steady_clock::time_point& last) const;
   void write_checkpoint(const std::string& path, const std::vector<double>& y, double t, double travel,
@@ -115,7 +116,7 @@ class Simulation {
   double t_begin_ = 0.0, travel_start_ = 0.0, travel_final_ = 0.0;  // the start of a transient (a restart)
   long resume_stage_ = -1;
   double resume_stage_start_ = 0.0;
-  std::string checkpoint_path_;
+  std::string checkpoint_path_, initial_note_;
   mutable std::unique_ptr<Scene> report_scene_;
   struct SteadyProgress {
     ProgressLine line;
@@ -148,7 +149,9 @@ class Simulation {
 void write_result(RunResult& r, const std::string& name, const std::string& dir, const std::string& run_id = "");
 // Runs a case and writes its result into `dir`; after a failure of the run, the resolved case
 // is written there (for the error record) and the error rethrown.
-RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress = false, const std::string& run_id = "");
+// `checkpoint` is where output.checkpoint_s / checkpoint_steps write (default: <output.dir>.checkpoint.h5).
+RunResult run_and_write(const CaseConfig& c, const std::string& dir, bool progress = false, const std::string& run_id = "",
+                        const std::string& checkpoint = "");
 // The names a run of case `name` writes, with their temporary names, for a check that they fit
 // the file system before the solve (check_file_names).
 std::vector<std::string> result_file_names(const std::string& name);
