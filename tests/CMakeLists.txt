@@ -62,3 +62,7 @@ add_test(NAME stress_issue10_smoke COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/
 set_tests_properties(stress_issue10_smoke PROPERTIES LABELS stress TIMEOUT 300)
 add_test(NAME plot_series COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_plot_series.py $<TARGET_FILE:ngf> ${CMAKE_BINARY_DIR}/plot_series)
 set_tests_properties(plot_series PROPERTIES LABELS io TIMEOUT 180)
+# ParaView's XDMF readers open the results (skipped without pvbatch/xvfb-run; on CI they are installed)
+add_test(NAME paraview_xdmf
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/paraview/run_paraview_check.sh $<TARGET_FILE:ngf> ${CMAKE_BINARY_DIR}/paraview)
+set_tests_properties(paraview_xdmf PROPERTIES LABELS io SKIP_RETURN_CODE 77 TIMEOUT 600)

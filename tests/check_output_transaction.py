@@ -81,7 +81,7 @@ def inspect(target, name, two_d):
         if resolved.exists():
             assert first_line_id(resolved.read_text()) == rid, "resolved case of another run beside error.json"
         return "error", rid
-    expected = {resolved.name, f"{name}.h5", "summary.json"} | ({f"{name}.xdmf"} if two_d else set())
+    expected = {resolved.name, f"{name}.h5", f"{name}.xdmf", "summary.json"}  # every scene writes XDMF
     assert files == expected, f"incomplete or mixed result: {sorted(files)}, expected {sorted(expected)}"
     rid = json.loads((target / "summary.json").read_text())["run_id"]
     assert first_line_id(resolved.read_text()) == rid, "resolved case and summary.json from different runs"
@@ -89,8 +89,7 @@ def inspect(target, name, two_d):
         assert f.attrs["run_id"] == rid, f"HDF5 run_id {f.attrs['run_id']} != summary.json's {rid}"
         assert first_line_id(f["case"].asstr()[()]) == rid, "the HDF5 file's case text is of another run"
         assert f["fields/w"].size > 0 and f["fields/g"].size == f["fields/w"].size
-    if two_d:
-        assert f'{name}.h5:/fields/w' in (target / f"{name}.xdmf").read_text(), "the XDMF file does not name the HDF5 file"
+    assert f'{name}.h5:/fields/w' in (target / f"{name}.xdmf").read_text(), "the XDMF file does not name the HDF5 file"
     return "result", rid
 
 

@@ -267,7 +267,7 @@ CaseConfig::Schedule parse_schedule(const toml::node& node) {
         throw InputError("schedule.stage: write each stage as a [[schedule.stage]] table");
       for (std::size_t i = 0; i < arr->size(); ++i) {
         const toml::table& t = *arr->get(i)->as_table();
-        const std::string where = fmt::format("schedule.stage[{}]", i);
+        const std::string where = fmt::format("schedule stage {}", i + 1);
         CaseConfig::Schedule::Stage st;
         bool has_duration = false;
         for (auto&& [sk, sv] : t) {

@@ -245,6 +245,7 @@ void check_grid(const CaseConfig& c) {
 // Below 1e-12 t0 nothing changes on the model's time scale, and near 1e-150 s IDA's step
 // arithmetic underflows (a stop time "behind" t = 0).
 void check_t_end(const CaseConfig& c) {
+  if (!c.schedule.empty()) return;  // the stages' durations are checked in check_schedule
   const double t_end = c.solver.t_end, t0 = c.material.t0;
   const std::string what =
       c.auto_keys.count("solver.t_end") ? fmt::format("solver.t_end = {} s (auto: 1e4 material.t0)", t_end)
@@ -368,7 +369,7 @@ void check_check(const CaseConfig& c) {
 // drive off that stays within double range (ln g falls by mu_s t / t0 with no shear).
 void check_schedule(const CaseConfig& c) {
   const auto stages = schedule_stages(c);
-  if (stages.empty()) return;
+  if (c.schedule.empty()) return;
   require(c.mode != Mode::steady, "schedule: a protocol runs in time: set case.mode = \"transient\" or "
                                   "\"transient-to-steady\" (the last stage then runs until steady, its duration the cap)");
   require(stages.size() <= 100000, fmt::format("schedule: {} stages; at most 100000", stages.size()));
@@ -388,6 +389,7 @@ void check_schedule(const CaseConfig& c) {
   std::map<std::string, double> value;
   for (const auto& k : keys) value[k] = schedule_value(c, k);
   const bool weight = normal_gravity(c) > 0.0 && c.material.drho > 0.0;
+  double off_decades = 0.0;  // decay of g over the consecutive stages with the drive off so far
   for (std::size_t i = 0; i < stages.size(); ++i) {
     const auto& st = stages[i];
     const std::string where = fmt::format("schedule stage {} ('{}')", i + 1, st.name);
@@ -395,11 +397,14 @@ void check_schedule(const CaseConfig& c) {
             fmt::format("{}: duration = {}: must be a positive number of seconds", where, st.duration));
     require(st.duration >= 1e-12 * c.material.t0,
             fmt::format("{}: duration = {} s is shorter than 1e-12 material.t0, where nothing happens", where, st.duration));
+    const std::string drive = keys.front();
+    const double drive_from = value[drive];
+    double drive_to = drive_from;
     for (const auto& set : st.settings) {
       const std::string what = fmt::format("{}: {} = {}", where, set.key, set.value);
       require(std::find(keys.begin(), keys.end(), set.key) != keys.end(),
-              fmt::format("{}: a schedule of scene '{}' (drive.kind = \"{}\") sets {}", where, to_string(c.scene),
-                          to_string(c.drive.kind), fmt::join(keys, ", ")));
+              fmt::format("{}: {} is not a key a schedule of scene '{}' (drive.kind = \"{}\") sets; it sets {}", where,
+                          set.key, to_string(c.scene), to_string(c.drive.kind), fmt::join(keys, ", ")));
       require(std::isfinite(set.value), what + ": must be finite");
       if (set.key == "pressure.P_top") {
         require(set.value >= 0.0, what + ": must be >= 0 Pa");
@@ -411,15 +416,25 @@ void check_schedule(const CaseConfig& c) {
       } else {
         require(std::abs(set.value) <= 1e6, what + ": at most 1e6 in magnitude (the inertial number would overflow)");
       }
+      if (set.key == drive) drive_to = set.value;
       value[set.key] = set.value;
     }
-    // the drive off: g decays as exp(-mu_s t / t0); ln g must stay far above the double range's -745
-    const std::string drive = keys.front();
-    if (drive != "geometry.theta_deg" && value[drive] == 0.0) {
-      const double decades = c.material.mu_s * st.duration / c.material.t0 / std::log(10.0);
-      require(decades <= 250.0,
-              fmt::format("{}: with {} = 0 for {} s the fluidity decays by exp(-mu_s t / t0), {:.0f} decades, beyond what a "
-                          "double holds (at most 250): shorten the stage", where, drive, st.duration, decades));
+    // the drive at the stage start: the previous value, or the value it steps to
+    double from = drive_from;
+    for (const auto& set : st.settings)
+      if (set.key == drive && !set.ramp) from = set.value;
+    // The drive off (0 throughout the stage, not a ramp through 0): g decays as exp(-mu_s t / t0),
+    // over consecutive such stages together. A drive restarting on it meets mu = gdot / g: beyond
+    // about 115 decades of decay the stress ratio and the local fluidity overflow a double, so at
+    // most 100 decades.
+    if (drive != "geometry.theta_deg" && from == 0.0 && drive_to == 0.0) {
+      off_decades += c.material.mu_s * st.duration / c.material.t0 / std::log(10.0);
+      require(off_decades <= 100.0,
+              fmt::format("{}: with {} = 0 (since this stage or before) the fluidity decays by exp(-mu_s t / t0), {:.0f} "
+                          "decades by the end of this stage; a drive restarting on it would overflow a double (at most 100 "
+                          "decades): shorten the pause", where, drive, off_decades));
+    } else {
+      off_decades = 0.0;
     }
   }
   const double total = schedule_duration(c);
@@ -532,6 +547,7 @@ void validate(const CaseConfig& c) {
     check_fluidity_end(c.fluidity.bc_hi, "fluidity.bc_hi", c.fluidity.g_hi, "fluidity.g_hi");
   }
   check_grid(c);
+  check_schedule(c);  // before the solver keys: a schedule sets the end time
   if (c.initial.g)
     require(std::isfinite(*c.initial.g) && *c.initial.g > 0.0, fmt::format("initial.g = {}: must be positive (1/s)", *c.initial.g));
   check_solver(c);
@@ -540,7 +556,6 @@ void validate(const CaseConfig& c) {
   check_check(c);
   check_series(c);
   check_onset(c);
-  check_schedule(c);
   check_initial(c);
   require(std::isfinite(c.output.checkpoint_s) && c.output.checkpoint_s >= 0.0,
           fmt::format("output.checkpoint_s = {}: must be >= 0 s (0: no checkpoints)", c.output.checkpoint_s));

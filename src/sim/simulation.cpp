@@ -348,7 +348,8 @@ void Simulation::solve_transient() {
   const ScheduledSystem sys(*model_, *loads_);
   const auto& stages = protocol_->stages();
   // the observers keep a pointer to the loop until the result is collected
-  loop_ = std::make_unique<TimeLoop>(TimeLoop{*model_, &loads_->scene(), c_.material.t0, protocol_->end()});
+  loop_ = std::make_unique<TimeLoop>(TimeLoop{*model_, &loads_->scene(), c_.material.t0, protocol_->end(), false, 0, 1,
+                                              "", Entry::requested, 0.0, {}});
   loop_->scheduled = protocol_->scheduled();
   loop_->stages = stages.size();
   std::vector<std::shared_ptr<Observer>> obs{std::make_shared<SeriesRecorder>()};
@@ -419,6 +420,10 @@ void Simulation::solve_transient() {
     loop_->travel = travel;
     record(Entry::stage_start, t, session.y(), session.yp());
     const long steps_before = session.stats().steps;
+    // The arrest level of the stage: as for the initial state, at least three decades below the
+    // fluidity it starts with, so that a drive restarting after a pause (g decayed by decades) is
+    // not taken for an arrest before the fluidity regrows.
+    const double stage_arrest = std::min(arrest_log_g_, max_log_g(session.y(), model_->size()) - std::log(1e3));
     double t_steady = NAN;
     bool stage_steady = false;
     auto on_output = [&](double to, const double* yo, const double* ypo) { record(Entry::requested, to, yo, ypo); };
@@ -437,7 +442,7 @@ void Simulation::solve_transient() {
         if (st.until_steady) stage_steady = stop = true;
       }
       // with the drive off the fluidity decays by design (docs/model.md section 9): no arrest then
-      if (!st.drive_off && max_log_g(ys, model_->size()) < arrest_log_g_) arrested = stop = true;
+      if (!st.drive_off && max_log_g(ys, model_->size()) < stage_arrest) arrested = stop = true;
       maybe_checkpoint(ts, ys, travel, k, stage_start, steps, last_checkpoint);
       return stop;
     };
@@ -658,6 +663,8 @@ void Simulation::fill_data(ResultData& d, const Fields& f, double seconds) const
   d.double_attrs["mu_s"] = c_.material.mu_s;
   d.double_attrs["residual_max_norm"] = res_norm_;
   d.int_attrs["converged"] = converged() ? 1 : 0;
+  // /fields is the KINSOL-polished state, not the last /series entry (docs/output.md)
+  if (c_.mode != Mode::steady) d.int_attrs["polished"] = std::isnan(polish_dw_) ? 0 : 1;
   d.fields = {{"w", scene_->w_unit(), f.w}, {"w_norm", "1", w_norm},  {"g", "1/s", f.g},  {"mu", "1", f.mu},
               {"P", "Pa", model_->spec().P},  {"gdot", "1/s", f.gdot}, {"I", "1", f.I},    {"xi", "m", f.xi},
               {"g_loc", "1/s", f.g_loc}};
