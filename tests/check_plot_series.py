@@ -115,6 +115,8 @@ def make_protocol(src_dir, dst_dir, stages, drive_key, drive_unit, travel_unit, 
                         ("entry", np.array(entry, dtype=np.int32), "1"),
                         ("wall_travel", travel, travel_unit),
                         (drive_key, drive, drive_unit)):
+            if k in ser:  # a real transient has them already (one stage): replace them
+                del ser[k]
             ser.create_dataset(k, data=a).attrs["unit"] = u
         if dome:
             mg = ser["max_g"][()]
@@ -268,9 +270,8 @@ def main():
                                      ("ramp", nt_sb, 0.02, 0.05, "steady")],
                            "drive_omega0", "rad/s", "rad", dome=True)
 
-    # today's files, --x travel without /series/wall_travel: a warning, then linear time
-    check_plots("annulus", ann, os.path.join(plots, "ann"), nt_ann, 6, False, ("--x", "travel"),
-                stderr_has="wall_travel")
+    # a real transient has /series/wall_travel: --x travel draws against it
+    check_plots("annulus", ann, os.path.join(plots, "ann"), nt_ann, 6, False, ("--x", "travel"))
     check_plots("split-bottom", sb, os.path.join(plots, "sb"), nt_sb, 4, True, ("--log-time",))
     # protocol copies: per-stage log time; linear wall travel with the stage boundaries
     check_plots("annulus protocol", pann, os.path.join(plots, "ann_protocol"), nt_pann, 12, False,

@@ -418,7 +418,10 @@ void Simulation::solve_transient() {
     v_prev = drive_velocity(t, session.y());
     t_prev = t;
     loop_->travel = travel;
-    record(Entry::stage_start, t, session.y(), session.yp());
+    // Every stage of a schedule records its start; a run without one records t = 0 only where the
+    // output times ask for it (listed solver.output_times need not start at 0).
+    const bool start_asked = !iopt.output_times.empty() && iopt.output_times.front() <= t;
+    if (protocol_->scheduled() || start_asked) record(Entry::stage_start, t, session.y(), session.yp());
     const long steps_before = session.stats().steps;
     // The arrest level of the stage: as for the initial state, at least three decades below the
     // fluidity it starts with, so that a drive restarting after a pause (g decayed by decades) is

@@ -33,6 +33,7 @@ int run_bench(const std::string& cases_dir, const std::string& csv_path, int rep
   for (const auto& path : cases) {
     const CaseConfig probe = load_case_file(path.string());
     if (probe.is_series()) continue;  // series: benchmark their single-run counterpart
+    if (!probe.schedule.empty()) continue;  // protocols: a schedule is no steady or start-up benchmark
     const bool two_d = is_2d(probe.scene);
     for (const std::string mode : {"steady", "transient-to-steady"}) {
       // 2D: the default 120 x 60 grid (n_cells does not apply)

@@ -697,6 +697,7 @@ int WorkPrecision::run() {
   for (const auto& f : files) {
     const CaseConfig c = load_case_file(f.string());
     if (c.is_series()) continue;  // series: their single-run counterparts are benchmarked
+    if (!c.schedule.empty()) continue;  // protocols: their cost is in BENCHMARKS.md (issue 13), not a strategy study
     const std::string name = f.stem().string();
     if (!opt_.only.empty() && std::find(opt_.only.begin(), opt_.only.end(), name) == opt_.only.end()) continue;
     studies.push_back({name, f.string(), to_string(c.scene), read_text(f.string()), main_scalar(c), is_2d(c.scene)});
