@@ -550,7 +550,7 @@ TEST(Config, WithOverridesResolvesAutoKeysAgain) {
 
 TEST(Config, SchemaDocumentsEveryKey) {
   const auto& keys = case_keys();
-  ASSERT_EQ(keys.size(), 87u);  // the keys of the case files (output.fields is reserved)
+  ASSERT_EQ(keys.size(), 88u);  // the keys of the case files (output.fields is reserved)
   std::set<std::string> names;
   for (const KeyDoc& k : keys) {
     names.insert(k.key);

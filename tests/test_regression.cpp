@@ -37,8 +37,13 @@ std::map<std::string, double> scalars(const nlohmann::json& s) {
     if (s.contains(group) && (std::string(group) != "band_fit" || fit_usable))
       for (auto it = s[group].begin(); it != s[group].end(); ++it)
         if (it.value().is_number()) out[std::string(group) + "." + it.key()] = it.value().get<double>();
-  // a scheduled transient: where each stage ended (early once steady) and the wall travel
-  if (s.contains("stages"))
+  // a scheduled transient: where each stage ended and the wall travel, where every stage ran its
+  // duration (the time an until-steady stage ends is the first IDA step below ss_tol, or a
+  // hand-over: it moves by a step length with the step sequence, and the later stages with it)
+  bool planned = s.contains("stages");
+  if (planned)
+    for (const auto& st : s["stages"]) planned = planned && st["end_reason"].get<std::string>() == "duration";
+  if (planned)
     for (std::size_t i = 0; i < s["stages"].size(); ++i) {
       out["stage" + std::to_string(i) + ".end_s"] = s["stages"][i]["end_s"].get<double>();
       out["stage" + std::to_string(i) + ".wall_travel"] = s["stages"][i]["wall_travel"].get<double>();

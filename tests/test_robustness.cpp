@@ -167,7 +167,8 @@ TEST(TransientFromExtremeFluidity, ConsistentStartAndTheSteadyState) {
     sets.push_back("case.mode=\"transient-to-steady\"");
     try {
       const RunResult r = run(s, sets);
-      EXPECT_TRUE(contains(path_of(r), "IDA to steady state")) << path_of(r);
+      // (the detector's path, or KINSOL from IDA's state once the steady measure is below solver.handover)
+      EXPECT_TRUE(contains(path_of(r), "IDA to steady state") || contains(path_of(r), "KINSOL from there")) << path_of(r);
       expect_default_steady_state(s, r);
     } catch (const std::exception& e) {
       ADD_FAILURE() << e.what();

@@ -285,7 +285,9 @@ std::vector<Entry> make_schema() {
        "instead of starting at t = 0", {}, {}, {}, boolean(FIELD(initial.resume))},
 
       {"solver.rtol", Type::number, 1e-6, "",
-       "IDA error tolerance: relative on g (absolute on ln g) and on w relative to the wall speed", {}, {}, {},
+       "IDA error tolerance: relative on g (absolute on ln g) and on w relative to the wall speed (transient-to-steady "
+       "with solver.polish and no schedule: on g relative to the nominal fluidity where g is below it, at most 0.1 on "
+       "ln g)", {}, {}, {},
        number(FIELD(solver.rtol))},
       {"solver.atol", Type::number, 1e-8, "", "added to solver.rtol in the same scaling", {}, {}, {}, number(FIELD(solver.atol))},
       {"solver.ftol", Type::number, 1e-10, "",
@@ -305,6 +307,11 @@ std::vector<Entry> make_schema() {
       {"solver.polish", Type::boolean, true, "",
        "polish the detected steady state with KINSOL (without it the end state of IDA is accepted if its residual is within "
        "2 ss_tol + rtol + atol: keep rtol at ss_tol / 10 or below)", {}, {}, {}, boolean(FIELD(solver.polish))},
+      {"solver.handover", Type::number, 1.0, "",
+       "transient-to-steady with solver.polish: KINSOL is tried from the IDA state of the last stage once the steady "
+       "measure (as for solver.ss_tol) falls below this, again each time it falls by another factor sqrt(10) after a "
+       "failed try; the first try that converges ends the run (the series end there); 0 (or at most ss_tol): only at "
+       "the detector", {}, {}, {}, number(FIELD(solver.handover))},
       {"solver.reduced_start", Type::string, std::string("dynamic"), "",
        "first guess of a reduced-form solve: dynamic = the dynamic steady state (the forms differ at second "
        "order), estimate = the local-rheology estimate", {}, {"dynamic", "estimate"}, {},

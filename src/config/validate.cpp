@@ -328,6 +328,8 @@ void check_solver(const CaseConfig& c) {
                         "= [0, {}] s", k, t, s.t_end));
   }
   require(std::isfinite(s.ss_tol) && s.ss_tol > 0.0, fmt::format("solver.ss_tol = {}: must be positive", s.ss_tol));
+  require(std::isfinite(s.handover) && s.handover >= 0.0,
+          fmt::format("solver.handover = {}: must be 0 (off) or positive", s.handover));
 }
 
 void check_probes(const CaseConfig& c) {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/core.h>
+#include <optional>
 #include <string_view>
 
 #include "ngf/errors.hpp"
@@ -27,6 +28,23 @@ nlohmann::json stats_json(const SolverStats& s) {
 
 // Newton iterations per factorisation on a sequenced 2D level (see steady_sequenced).
 constexpr int kSequencedSetupCalls = 10;
+
+// A hand-over try (solver.handover) is exact Newton, and on a 2D grid each iteration is a
+// factorisation: a try that is not converging is cut short. It runs in chunks of 3, 5 and 4
+// iterations (KinsolOptions::chunks), each of which must cut the scaled residual max-norm by 10.
+// Split-bottom 120 x 60, KINSOL's norms per iteration: from steady measure 1, 5.3 1.6 0.41 0.07 |
+// 2e-3 8e-6 8e-11 (converged); from 2, 11 3.8 1.2 0.83 | 0.75 0.70 0.66 ... (cut: it stalls at 0.59
+// after 9 more); at H = 70 mm from 1, 5.4 5.4 1.2 0.89 (cut).
+const std::vector<int> kHandoverChunks{3, 5, 4};
+constexpr double kHandoverDrop = 0.1;
+// After a failed try the level falls by this factor (half a decade).
+constexpr double kHandoverStep = 3.1622776601683795;
+// A try aims at this fraction of solver.ftol and is accepted at solver.ftol: the detector's polish
+// starts within ss_tol of the steady state, and its last Newton step lands far below ftol, while
+// from a hand-over Newton stops just below it (split-bottom 120 x 60: max |d ln g| against the
+// direct steady solve 9e-10 at ftol, 3.8e-10 through the detector); aiming lower keeps the end
+// state as accurate as the detector path's (an iteration more, where one is needed).
+constexpr double kHandoverAim = 1e-2;
 
 KinsolOptions::Method method_of(SteadyMethod m) {
   switch (m) {
@@ -342,7 +360,16 @@ std::vector<double> stage_outputs(const CaseConfig& c, const IdaOptions& iopt, b
 }  // namespace
 
 void Simulation::solve_transient() {
-  const IdaOptions iopt = ida_options(c_);
+  IdaOptions iopt = ida_options(c_);
+  // Transient-to-steady with the polish: the end state is KINSOL's, verified to ftol, and the IDA
+  // path has only to lead there; ln g is then held against the scene's nominal fluidity as w is
+  // against the wall speed (IdaOptions::g_scale): a cell far below it gets no relative accuracy
+  // rtol on its g, which hardly moves w (w keeps its own tolerance). Every other transient keeps
+  // the absolute tolerance on ln g: a growth phase is its subject (the chute onset test measures
+  // the growth rate of g from 1e-20 1/s to 6e-5; with g_scale IDA fails there, g being 1e19 times
+  // below its scale, its ln g held to 0.1 only), and so are a protocol's stages.
+  const bool polished = c_.mode == Mode::transient_to_steady && c_.solver.polish;
+  if (polished && !schedule_stages(c_).size()) iopt.g_scale = grid_->g_nominal;
   protocol_ = std::make_unique<Protocol>(c_);
   loads_ = std::make_unique<ProtocolLoads>(c_, *protocol_, *model_);
   const ScheduledSystem sys(*model_, *loads_);
@@ -388,6 +415,17 @@ void Simulation::solve_transient() {
   };
 
   IdaSession session(sys, iopt);
+  // Hand-over (the last stage of a transient-to-steady run with the polish): Newton converges from
+  // far before the detector's ss_tol, so KINSOL is tried from IDA's state once the steady measure
+  // falls below solver.handover, and after a failed try (the run goes on) each time it has fallen
+  // by another factor sqrt(10), down to ss_tol, where the detector and the polish take over as
+  // before. A try counts only if it converges (the verified residual <= ftol) to a flowing state
+  // (not the g = 0 collapse): it lands on the polished steady state of the detector path
+  // (split-bottom 120 x 60: at t = 1.2 s instead of 346 s, IDA steps 760 -> 183, the end state the
+  // same to 1e-9 in ln g and 7e-11 in w / w_wall). The series end at the hand-over time;
+  // polish_change is the change from the hand-over state. solver.handover = 0: the detector only.
+  std::optional<KinsolResult> handed;
+  SolverStats tries;
   std::vector<double> y = y0_;
   double t = t_begin_;
   bool arrested = false, steady = false, user_stop = false;
@@ -429,6 +467,8 @@ void Simulation::solve_transient() {
     const double stage_arrest = std::min(arrest_log_g_, max_log_g(session.y(), model_->size()) - std::log(1e3));
     double t_steady = NAN;
     bool stage_steady = false;
+    const bool last = k + 1 == stages.size();
+    double handover = polished && last && c_.solver.handover > c_.solver.ss_tol ? c_.solver.handover : 0.0;
     auto on_output = [&](double to, const double* yo, const double* ypo) { record(Entry::requested, to, yo, ypo); };
     auto monitor = [&](double ts, const double* ys, const double* yps) {
       const double v = drive_velocity(ts, ys);
@@ -447,7 +487,24 @@ void Simulation::solve_transient() {
       // with the drive off the fluidity decays by design (docs/model.md section 9): no arrest then
       if (!st.drive_off && max_log_g(ys, model_->size()) < stage_arrest) arrested = stop = true;
       maybe_checkpoint(ts, ys, travel, k, stage_start, steps, last_checkpoint);
-      return stop;
+      if (stop || handover <= c_.solver.ss_tol || steady_measure(yps, model_->size(), c_.material.t0) >= handover)
+        return stop;
+      KinsolOptions ko = kopt_;
+      ko.ftol = kHandoverAim * kopt_.ftol;
+      ko.chunks = kHandoverChunks;
+      ko.chunk_drop = kHandoverDrop;
+      loads_->at(ts);
+      KinsolResult kr = kinsol_solve(*model_, std::vector<double>(ys, ys + model_->size()), ko);
+      tries += kr.stats;
+      kr.converged = kr.residual_norm <= kopt_.ftol;
+      if (kr.converged && max_log_g(kr.y.data(), model_->size()) >= stage_arrest) {
+        handed = std::move(kr);
+        stage_steady = true;
+        if (std::isnan(t_steady)) t_steady = ts;  // the steady state, reached by KINSOL from here
+        return true;
+      }
+      handover /= kHandoverStep;
+      return false;
     };
     const bool stopped = session.advance(stage_end, outs, on_output, monitor);
     t = session.t();
@@ -473,16 +530,19 @@ void Simulation::solve_transient() {
   const double* ye = consistent(t, y.data());
   for (auto& o : observers_) o->end(t, ye, session.yp());
   ida_stats_ = session.stats();
+  // (the tries ran inside IDA's loop: their time is KINSOL's)
+  ida_stats_.wall_seconds -= tries.wall_seconds;
+  kin_stats_ = tries;
   // A state that the KINSOL polish takes over starts from IDA's own (its Newton iteration is
   // what the polish continues); every other end state is the consistent one.
-  const bool polished = c_.mode == Mode::transient_to_steady && c_.solver.polish;
   y_ = polished ? y : yc;
   y_ida_ = y;
   t_final_ = t;
   travel_final_ = loop_->travel;
   // a user observer that stops the run (ngf check's steady detector) ends it as steady would
   if (user_stop && !arrested && c_.mode == Mode::transient_to_steady) steady = true;
-  finish_transient(t, arrested, steady);
+  if (handed) handed->stats = tries;
+  finish_transient(t, arrested, steady, handed ? &*handed : nullptr);
 }
 
 // A checkpoint: the state, time, stage and travel of a transient, in the layout of a result
@@ -541,7 +601,7 @@ void Simulation::write_checkpoint(const std::string& path, const std::vector<dou
 // The end of a transient run: the state reached; for transient-to-steady, a run that did not
 // reach the detector is refused, and the state polished with KINSOL when solver.polish is set
 // (the largest changes of w, in units of the velocity scale, and of ln g are reported).
-void Simulation::finish_transient(double t, bool arrested, bool steady) {
+void Simulation::finish_transient(double t, bool arrested, bool steady, const KinsolResult* handed) {
   const std::string stages =
       protocol_ && protocol_->scheduled()
           ? fmt::format(" through {} stage{}", stage_report_.size(), stage_report_.size() == 1 ? "" : "s")
@@ -565,11 +625,12 @@ void Simulation::finish_transient(double t, bool arrested, bool steady) {
                       protocol_ && protocol_->scheduled()
                           ? "lengthen the last stage of the schedule (its duration is the cap), or loosen solver.ss_tol"
                           : "raise solver.t_end, or loosen solver.ss_tol");
-  path_ = fmt::format("IDA{} to steady state at t = {:.6g} s", stages, t);
+  path_ = handed ? fmt::format("IDA{} to t = {:.6g} s (steady measure below solver.handover), KINSOL from there", stages, t)
+                 : fmt::format("IDA{} to steady state at t = {:.6g} s", stages, t);
   if (!initial_note_.empty()) path_ += " (" + initial_note_ + ")";
   if (c_.solver.polish) {
-    const KinsolResult k = kinsol_solve(*model_, y_, kopt_);
-    kin_stats_ = k.stats;
+    const KinsolResult k = handed ? *handed : kinsol_solve(*model_, y_, kopt_);
+    if (!handed) kin_stats_ += k.stats;
     if (!k.converged)
       throw SolverError(fmt::format("KINSOL polish of the detected steady state did not converge (flag {}, residual {:.3g})",
                                     k.flag, k.residual_norm),
@@ -583,7 +644,7 @@ void Simulation::finish_transient(double t, bool arrested, bool steady) {
       polish_dlng_ = std::max(polish_dlng_, std::abs(k.y[i + 1] - y_[i + 1]));
     }
     y_ = k.y;
-    path_ += " + KINSOL polish";
+    if (!handed) path_ += " + KINSOL polish";
   }
   state_ = EndState::steady;
 }

@@ -25,6 +25,7 @@ struct IdaUser {
   const double* coef = nullptr;
   const double* scale = nullptr;  // the system's unknown scales
   double tol = 0.0;               // rtol + atol
+  double log_g_scale = -INFINITY; // ln IdaOptions::g_scale (-inf: none)
   detail::CallbackError error;    // what a callback caught, rethrown after the IDA call
 };
 
@@ -55,6 +56,14 @@ int ida_jacobian(double t, double cj, N_Vector y, N_Vector yp, N_Vector, SUNMatr
 // faster. A start far more fluid than the steady state (a chute from g = 1e6 1/s) moves 1e6
 // times faster than the nominal speed, and a tolerance of rtol w_scale on it would ask for
 // relative accuracy 1e-12, below what the BDF steps can deliver (the error test fails at t = 0).
+// With a fluidity scale g_ref (IdaOptions::g_scale) ln g is held as w is: the tolerance on g is
+// (rtol + atol) max(g, g_ref), i.e. (rtol + atol) max(1, g_ref / g) on ln g, at most
+// kMaxLogGTolerance. Relative accuracy rtol on a g far below the nominal fluidity buys nothing
+// where the end state is KINSOL's: such a cell's momentum coefficient P/g is far above the flowing
+// cells', so its error hardly moves w, and w keeps its own tolerance. Without it a start-up from
+// the default uniform g = 1e-3 g_nominal tracks the fast early relaxation of ln g to 1e-6 in
+// every cell (split-bottom 120 x 60 at the default tolerances: IDA steps to the steady-state
+// detector 760 -> 424; the polished end state is the same).
 int ida_weights(N_Vector y, N_Vector ewt, void* user) noexcept {
   auto* U = static_cast<IdaUser*>(user);
   return detail::guarded(U->error, "error-weight callback", [&] {
@@ -62,7 +71,10 @@ int ida_weights(N_Vector y, N_Vector ewt, void* user) noexcept {
     double* w = N_VGetArrayPointer(ewt);
     const long n = N_VGetLength(y);
     for (long k = 0; k < n; ++k) {
-      const double s = U->id[k] != 0.0 ? U->scale[k] : std::max(U->scale[k], std::abs(yy[k]));
+      double s = U->id[k] != 0.0 ? U->scale[k] : std::max(U->scale[k], std::abs(yy[k]));
+      // the factor max(1, g_ref / g), capped (a NaN ln g gives 1: the residual reports it)
+      if (U->id[k] != 0.0 && U->log_g_scale > -INFINITY)
+        s *= std::max(1.0, std::min(std::exp(U->log_g_scale - yy[k]), kMaxLogGTolerance / U->tol));
       if (!std::isfinite(s)) {
         // IDA would report only "the user-provided EwtSet function failed": say which unknown.
         U->error.note("error-weight callback",
@@ -148,7 +160,8 @@ struct IdaSession::Impl {
   Impl(const DaeSystem& s, const IdaOptions& o)
       : sys(s), opt(o), n(s.size()), y(n, ctx.ctx), yp(n, ctx.ctx), id(n, ctx.ctx), yo(n, ctx.ctx), ypo(n, ctx.ctx),
         coef(n), scale(n), ida(ctx.ctx), la(s, y.v, ctx.ctx),
-        user{&s, &la, false, nullptr, nullptr, nullptr, o.rtol + o.atol, {}} {
+        user{&s, &la, false, nullptr, nullptr, nullptr, o.rtol + o.atol,
+             o.g_scale > 0.0 && std::isfinite(o.g_scale) ? std::log(o.g_scale) : -INFINITY, {}} {
     sys.derivative_coefficients(coef.data());
     sys.unknown_scales(scale.data());
     sys.differential_ids(id.data());
@@ -210,7 +223,12 @@ void IdaSession::start(double t, const std::vector<double>& y0, double t_next, c
     detail::check_flag(IDASetId(mem, P.id.v), "IDASetId");
     // One-step mode: IDASetMaxNumSteps counts per call, so the total is capped in advance().
     detail::check_flag(IDASetMaxNumSteps(mem, P.opt.max_steps), "IDASetMaxNumSteps");
-    if (P.opt.h_init > 0) detail::check_flag(IDASetInitStep(mem, P.opt.h_init), "IDASetInitStep");
+    // After a successful step IDA keeps h only while the suggested ratio is in [1, 2] (its default)
+    // and otherwise shrinks it by 10 % or more, which resets its count of steps at constant h: the
+    // order cannot rise and each change of cj may cost a factorisation. Keeping h for ratios down
+    // to 0.8 lets it rise. With the consistent start below, over ten split-bottom start-ups (120 x 60
+    // variants): factorisations 245 -> 158, Newton iterations 3783 -> 3720; alone it changed neither.
+    detail::check_flag(IDASetEtaFixedStepBounds(mem, 0.8, 2.0), "IDASetEtaFixedStepBounds");
     P.initialised = true;
   } else {
     // A new segment (a stage of a schedule): the BDF history restarts at order 1, so no step
@@ -237,7 +255,7 @@ void IdaSession::start(double t, const std::vector<double>& y0, double t_next, c
       if (!std::isfinite(P.yp.data()[k]) || !std::isfinite(P.y.data()[k]))
         throw SolverError(fmt::format("no finite consistent initial values at t = {:.6g} s (unknown {})", t, k), 0, t,
                           "check the initial state");
-    detail::check_flag(IDAReInit(mem, t, P.y.v, P.yp.v), "IDAReInit");
+    finish_start(t, t_next);
     P.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return;
   }
@@ -254,7 +272,47 @@ void IdaSession::start(double t, const std::vector<double>& y0, double t_next, c
                                           : "no consistent initial values: the initial state may be far from "
                                             "admissible; check initial.g");
   detail::check_flag(IDAGetConsistentIC(mem, P.y.v, P.yp.v), "IDAGetConsistentIC");
+  P.done += P.current();  // IDACalcIC's work (finish_start's IDAReInit zeroes the counters)
+  finish_start(t, t_next);
   P.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+}
+
+// The start of a segment from consistent (y, y'): the algebraic derivatives made consistent too,
+// and IDA (re)initialised there with a first step sized for it.
+// With w' = 0 (IDACalcIC leaves it so, as does the exact start) the first step's predictor
+// y + h y' is off by h w' in w and the error test fails until h is tiny (split-bottom 120 x 60:
+// three failures from IDA's first step of 8.9e-6 s down to 1.4e-7 s, then seven doublings, each
+// with a new factorisation as cj halves). With w' consistent (one factorisation and solve) the
+// predictor is right to first order, and the first step is sized for the second-order error of
+// backward Euler: IDA's own choice h_ida = 0.5 / ||y'|| (the first-order term at half the
+// tolerance) and the fastest rate lambda = max |(ln g)'| give h^2 ||y''|| / 2 ~ h^2 lambda / (4 h_ida)
+// = 0.5 at h0 = sqrt(2 h_ida / lambda) (1.3e-5 s there), at most IDA's own cap 1e-3 t_end.
+void IdaSession::finish_start(double t, double t_next) {
+  Impl& P = *p_;
+  void* mem = P.ida.mem;
+  double h0 = P.opt.h_init;
+  if (detail::consistent_algebraic_derivatives(P.sys, t, 1.0 / (t_next - t), P.y.data(), P.yp.data(), P.la, P.id.data(),
+                                               P.coef.data(), P.y.v)) {
+    P.done.jacobian_evals += 1;
+    P.done.linear_setups += 1;
+    detail::Vector ewt(P.n, P.ctx.ctx);
+    if (P.opt.h_init <= 0.0 && ida_weights(P.y.v, ewt.v, &P.user) == 0) {
+      double ss = 0.0, rate = 0.0;
+      for (long k = 0; k < P.n; ++k) {
+        ss += std::pow(P.yp.data()[k] * ewt.data()[k], 2);
+        if (P.id.data()[k] != 0.0) rate = std::max(rate, std::abs(P.yp.data()[k]));
+      }
+      const double ypnorm = std::sqrt(ss / P.n);
+      if (ypnorm > 0.0 && rate > 0.0) {
+        const double h_ida = 0.5 / ypnorm;
+        const double h = std::min(std::sqrt(2.0 * h_ida / rate), 1e-3 * P.opt.t_end);
+        if (h > h_ida) h0 = h;
+      }
+    }
+  }
+  // (0: IDA's own choice; set at every start, since it applies to the next one)
+  detail::check_flag(IDASetInitStep(mem, h0 > 0.0 ? h0 : 0.0), "IDASetInitStep");
+  detail::check_flag(IDAReInit(mem, t, P.y.v, P.yp.v), "IDAReInit");
 }
 
 bool IdaSession::advance(double t_stop, const std::vector<double>& outputs, const OutputFn& on_output,

@@ -134,7 +134,30 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   // finite while the search grows the step.
   detail::check_flag(KINSetMaxNewtonStep(mem, 10.0 * std::sqrt(static_cast<double>(n))), "KINSetMaxNewtonStep");
   KinsolResult res;
-  res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
+  SolverStats done;  // of the chunks before the last (KINSol resets its counters)
+  if (opt.chunks.empty()) {
+    res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
+  } else {
+    // Each KINSol call initialises its linear solver, and KLU's initialisation forces a fresh
+    // analysis and factorisation (about four refactorisations on a 2D grid, its memory included);
+    // from the second chunk on the initialisation is skipped, so the next setup refactorises with
+    // the pattern and pivot order of the previous chunk (a pivot too small still triggers KLU's
+    // full factorisation, SUNDIALS' condition check).
+    double r_prev = checked_norm(sys, y0, "steady residual before KINSol (chunked)", 0);
+    for (std::size_t c = 0; c < opt.chunks.size(); ++c) {
+      detail::check_flag(KINSetNumMaxIters(mem, std::max(1, opt.chunks[c])), "KINSetNumMaxIters");
+      res.flag = KINSol(mem, u.v, opt.line_search ? KIN_LINESEARCH : KIN_NONE, uscale.v, fscale.v);
+      if (user.error) break;
+      la.LS->ops->initialize = nullptr;
+      const double r = checked_norm(sys, std::vector<double>(u.data(), u.data() + n),
+                                    "steady residual after a KINSol chunk", res.flag);
+      if (r <= opt.ftol || !(r <= opt.chunk_drop * r_prev) || c + 1 == opt.chunks.size()) break;
+      r_prev = r;
+      done.newton_iters += counter(KINGetNumNonlinSolvIters, mem, "KINGetNumNonlinSolvIters");
+      done.residual_evals += counter(KINGetNumFuncEvals, mem, "KINGetNumFuncEvals");
+      done.jacobian_evals += counter(KINGetNumJacEvals, mem, "KINGetNumJacEvals");
+    }
+  }
   // Non-convergence is the caller's to judge (res.converged), a callback that threw is not: it
   // is rethrown with the flag, whatever KINSol returned, so that no exception is swallowed.
   const std::string step = opt.dt > 0 ? fmt::format(" in a pseudo-transient step (dt = {:.6g} s)", opt.dt) : "";
@@ -151,9 +174,9 @@ KinsolResult kinsol_solve(const DaeSystem& sys, std::vector<double> y0, const Ki
   } else {
     res.converged = res.residual_norm <= opt.ftol;
   }
-  res.stats.newton_iters = counter(KINGetNumNonlinSolvIters, mem, "KINGetNumNonlinSolvIters");
-  res.stats.residual_evals = counter(KINGetNumFuncEvals, mem, "KINGetNumFuncEvals");
-  res.stats.jacobian_evals = counter(KINGetNumJacEvals, mem, "KINGetNumJacEvals");
+  res.stats.newton_iters = counter(KINGetNumNonlinSolvIters, mem, "KINGetNumNonlinSolvIters") + done.newton_iters;
+  res.stats.residual_evals = counter(KINGetNumFuncEvals, mem, "KINGetNumFuncEvals") + done.residual_evals;
+  res.stats.jacobian_evals = counter(KINGetNumJacEvals, mem, "KINGetNumJacEvals") + done.jacobian_evals;
   res.stats.linear_setups = res.stats.jacobian_evals;  // one setup (factorisation) per Jacobian
   res.stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return res;

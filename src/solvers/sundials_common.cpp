@@ -159,6 +159,47 @@ int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y,
   });
 }
 
+namespace {
+// Accumulates out_r -= J_rc v_c over the algebraic rows and differential columns (a Jacobian-vector
+// product without a matrix).
+class AlgebraicRhsSink final : public JacobianSink {
+ public:
+  AlgebraicRhsSink(const double* id, const double* v, double* out) : id_(id), v_(v), out_(out) {}
+  void add(long row, long col, double value) override {
+    if (id_[row] == 0.0 && id_[col] != 0.0) out_[row] -= value * v_[col];
+  }
+
+ private:
+  const double *id_, *v_;
+  double* out_;
+};
+}  // namespace
+
+bool consistent_algebraic_derivatives(const DaeSystem& sys, double t, double cj, const double* y, double* yp,
+                                      const LinearAlgebra& la, const double* id, const double* coef, N_Vector tmpl) {
+  const long n = sys.size();
+  N_Vector b = N_VClone(tmpl), x = N_VClone(tmpl);
+  if (!b || !x) {
+    if (b) N_VDestroy(b);
+    if (x) N_VDestroy(x);
+    return false;
+  }
+  double* bb = N_VGetArrayPointer(b);
+  std::fill(bb, bb + n, 0.0);
+  AlgebraicRhsSink rhs(id, yp, bb);
+  bool ok = sys.jacobian(t, 0.0, y, yp, rhs) == 0 &&
+            fill_ic_jacobian(sys, t, cj, y, yp, la.A, &la, id, coef) == 0 && SUNLinSolSetup(la.LS, la.A) == 0 &&
+            SUNLinSolSolve(la.LS, la.A, x, b, 0.0) == 0;
+  const double* xx = N_VGetArrayPointer(x);
+  for (long k = 0; ok && k < n; ++k) ok = std::isfinite(xx[k]);
+  if (ok)
+    for (long k = 0; k < n; ++k)
+      if (id[k] == 0.0) yp[k] = xx[k];
+  N_VDestroy(b);
+  N_VDestroy(x);
+  return ok;
+}
+
 void check_flag(int flag, const char* call) {
   if (flag < 0) throw SolverError(std::string(call) + " failed", flag);
 }

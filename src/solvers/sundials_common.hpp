@@ -60,6 +60,15 @@ int fill_jacobian(const DaeSystem& sys, double t, double cj, const double* y, co
 int fill_ic_jacobian(const DaeSystem& sys, double t, double cj, const double* y, const double* yp, SUNMatrix A,
                      const LinearAlgebra* la, const double* id, const double* coef);
 
+// The derivatives of the algebraic unknowns consistent with those of the differential ones at a
+// consistent state (y, yp) (IDACalcIC's IDA_YA_YDP_INIT leaves them at their given value): the
+// algebraic rows F_a(y) = 0 hold at all times, so dF_a/dy_a y'_a = -dF_a/dy_d y'_d, solved with
+// the IC matrix of fill_ic_jacobian (block lower triangular: its algebraic rows are dF_a/dy_a in
+// the algebraic columns and 0 in the differential ones) and la's solver. Overwrites the algebraic
+// entries of yp; returns false (yp untouched) when the system or the solver fails.
+bool consistent_algebraic_derivatives(const DaeSystem& sys, double t, double cj, const double* y, double* yp,
+                                      const LinearAlgebra& la, const double* id, const double* coef, N_Vector tmpl);
+
 // Throws SolverError if a SUNDIALS set-up call failed.
 void check_flag(int flag, const char* call);
 

@@ -108,6 +108,7 @@ struct CaseConfig {
     long max_steps = 100000;
     double ss_tol = 1e-6;
     bool polish = true;
+    double handover = 1.0;              // steady measure at which KINSOL is first tried (0: at ss_tol only)
     ReducedStart reduced_start = ReducedStart::dynamic;
     SteadyMethod steady_method = SteadyMethod::automatic;
     bool sequencing = true;

@@ -89,7 +89,8 @@ class Simulation {
   Sequenced steady_sequenced(const GridSize& g, Form form, const SceneGrid& sg, const AntiPlaneModel& model) const;
   void solve_steady();
   void solve_transient();
-  void finish_transient(double t, bool arrested, bool steady);
+  // `handed`: the converged KINSOL solve of a hand-over (solver.handover), which ended the run.
+  void finish_transient(double t, bool arrested, bool steady, const KinsolResult* handed = nullptr);
   void start_from_file();
   void maybe_checkpoint(double t, const double* y, double travel, std::size_t stage, double stage_start, long steps,
                         std::chrono::steady_clock::time_point& last) const;

@@ -19,7 +19,15 @@ struct IdaOptions {
   std::vector<double> output_times;  // increasing, within (0, t_end]
   long max_steps = 200000;     // total internal steps of this run
   double h_init = 0.0;         // first step (0: IDA's choice)
+  // Fluidity scale g_ref (1/s) of the error weights of the differential unknowns u = ln g: the
+  // tolerance on ln g is (rtol + atol) max(1, g_ref / g), at most kMaxLogGTolerance (as for w:
+  // relative to the quantity where it is larger than its scale, absolute at the scale below it).
+  // 0: (rtol + atol) on ln g everywhere (relative on g however small g is).
+  double g_scale = 0.0;
 };
+
+// The largest tolerance on ln g that g_scale may give a cell far below it (g known to 10 %).
+inline constexpr double kMaxLogGTolerance = 0.1;
 
 struct SolverStats {
   long steps = 0, residual_evals = 0, jacobian_evals = 0, newton_iters = 0;
@@ -81,6 +89,7 @@ class IdaSession {
   SolverStats stats() const;  // all segments so far
 
  private:
+  void finish_start(double t, double t_next);
   struct Impl;
   std::unique_ptr<Impl> p_;
 };

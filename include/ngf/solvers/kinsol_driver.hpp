@@ -26,6 +26,12 @@ struct KinsolOptions {
   // Optional: true when a state has collapsed to the no-flow solution (g -> 0); pseudo-transient
   // continuation stops there with a SolverError saying so.
   std::function<bool(const std::vector<double>&)> collapsed;
+  // Chunks (optional): KINSOL runs chunks[0] iterations, then chunks[1], ... on the same
+  // factorisation machinery, going on only while each chunk cuts the scaled residual max-norm
+  // by chunk_drop (0 < chunk_drop < 1), so that a solve that is not converging stops early. The
+  // chunks replace max_iters (their sum is the cap).
+  std::vector<int> chunks;
+  double chunk_drop = 0.1;
   // steady_solve: Newton first, continuation as the fallback (auto); Newton only; continuation
   // from the first guess.
   enum class Method { automatic, newton, ptc } method = Method::automatic;
