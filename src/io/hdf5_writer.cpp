@@ -2,6 +2,7 @@
 // atomically: everything goes to `path + ".partial"`, renamed to `path` only when complete.
 #include "ngf/io/hdf5_writer.hpp"
 #include "ngf/io/state_reader.hpp"
+#include "hdf5_common.hpp"
 
 #include <hdf5.h>
 
@@ -22,88 +23,18 @@ namespace ngf {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The most specific message on HDF5's error stack (set by the call that just failed), as
-// " (message)", or "" if there is none.
-herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
-  if (n == 0 && err != nullptr && err->desc != nullptr)
-    *static_cast<std::string*>(client) = err->desc;
-  return 0;
-}
-
-std::string hdf5_detail() {
-  std::string desc;
-  if (H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &desc) < 0 || desc.empty()) return {};
-  return " (" + desc + ")";
-}
+using namespace io_detail;
 
 // Raises the error of a failed HDF5 call: names the file and the object.
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw std::runtime_error("cannot write HDF5 file '" + path + "': " + what + hdf5_detail());
 }
 
-// Owns one hid_t and releases it with Close. close() releases it and reports failure;
-// the destructor releases it silently (the exception path).
-template <herr_t (*Close)(hid_t)>
-class Handle {
- public:
-  Handle() = default;
-  explicit Handle(hid_t id) : id_(id) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)) {}
-  Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = std::exchange(o.id_, H5I_INVALID_HID);
-    }
-    return *this;
-  }
-  ~Handle() { reset(); }
-
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-
-  void close(const std::string& path, const std::string& what) {
-    if (!valid()) return;
-    const hid_t id = std::exchange(id_, H5I_INVALID_HID);
-    if (Close(id) < 0) fail(path, "cannot close " + what);
-  }
-
- private:
-  void reset() {
-    if (valid()) Close(std::exchange(id_, H5I_INVALID_HID));
-  }
-  hid_t id_ = H5I_INVALID_HID;
-};
-
-using File = Handle<H5Fclose>;
-using Group = Handle<H5Gclose>;
-using Space = Handle<H5Sclose>;
-using Dataset = Handle<H5Dclose>;
-using Attribute = Handle<H5Aclose>;
-using Datatype = Handle<H5Tclose>;
-using PropList = Handle<H5Pclose>;
-
-// Turns off HDF5's automatic printing of error stacks for its lifetime (errors are reported by
-// exceptions instead) and restores the previous handler afterwards.
-class SilenceHdf5Errors {
- public:
-  SilenceHdf5Errors() {
-    saved_ = H5Eget_auto2(H5E_DEFAULT, &func_, &data_) >= 0;
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  SilenceHdf5Errors(const SilenceHdf5Errors&) = delete;
-  SilenceHdf5Errors& operator=(const SilenceHdf5Errors&) = delete;
-  ~SilenceHdf5Errors() {
-    if (saved_) H5Eset_auto2(H5E_DEFAULT, func_, data_);
-  }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-  bool saved_ = false;
-};
+// Closes `h` and raises the error of a failed close, naming the file and the object.
+template <class H>
+void close_checked(H& h, const std::string& path, const std::string& what) {
+  if (!h.close()) fail(path, "cannot close " + what);
+}
 
 // Writes the objects of one file; every message names the final path.
 class Writer {
@@ -119,7 +50,7 @@ class Writer {
       fail(path_, "cannot set the file close degree");
     File file(H5Fcreate(file_name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
     if (!file.valid()) fail(path_, "cannot create the file '" + file_name + "'");
-    fapl.close(path_, "the file access property list");
+    close_checked(fapl, path_, "the file access property list");
     return file;
   }
 
@@ -131,7 +62,7 @@ class Writer {
       fail(path_, "cannot set link creation order for group /" + name);
     Group g(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT));
     if (!g.valid()) fail(path_, "cannot create group /" + name);
-    gcpl.close(path_, "the group creation property list of /" + name);
+    close_checked(gcpl, path_, "the group creation property list of /" + name);
     return g;
   }
 
@@ -153,7 +84,7 @@ class Writer {
     Datatype type = string_type(H5T_VARIABLE, what);
     const char* ptr = value.c_str();
     write_attr(obj, what, name, type.get(), type.get(), &ptr);
-    type.close(path_, "the string type of " + what);
+    close_checked(type, path_, "the string type of " + what);
   }
 
   void double_attr(hid_t obj, const std::string& obj_name, const std::string& name,
@@ -185,8 +116,8 @@ class Writer {
     if (count > 0 && H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
       fail(path_, "cannot write " + what);
     string_attr(ds.get(), ds_name, "unit", unit);
-    ds.close(path_, what);
-    space.close(path_, "the dataspace of " + what);
+    close_checked(ds, path_, what);
+    close_checked(space, path_, "the dataspace of " + what);
   }
 
   // A scalar dataset holding `text` as one variable-length string.
@@ -201,9 +132,9 @@ class Writer {
     if (!ds.valid()) fail(path_, "cannot create " + what);
     if (H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &ptr) < 0)
       fail(path_, "cannot write " + what);
-    ds.close(path_, what);
-    space.close(path_, "the dataspace of " + what);
-    type.close(path_, "the string type of " + what);
+    close_checked(ds, path_, what);
+    close_checked(space, path_, "the dataspace of " + what);
+    close_checked(type, path_, "the string type of " + what);
   }
 
  private:
@@ -214,8 +145,8 @@ class Writer {
     Attribute attr(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT));
     if (!attr.valid()) fail(path_, "cannot create " + what);
     if (H5Awrite(attr.get(), mem_type, buf) < 0) fail(path_, "cannot write " + what);
-    attr.close(path_, what);
-    space.close(path_, "the dataspace of " + what);
+    close_checked(attr, path_, what);
+    close_checked(space, path_, "the dataspace of " + what);
   }
 
   std::string path_;
@@ -279,7 +210,7 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
     if (!d.centres.empty()) w.double_dataset(g.get(), "/grid", "centres", vec(d.centres), d.centres.data(), "m");
     if (!d.faces.empty()) w.double_dataset(g.get(), "/grid", "faces", vec(d.faces), d.faces.data(), "m");
     for (const auto& f : d.grid) w.double_dataset(g.get(), "/grid", f.name, vec(f.values), f.values.data(), f.unit);
-    g.close(w.path(), "group /grid");
+    close_checked(g, w.path(), "group /grid");
   }
   std::vector<hsize_t> shape(d.field_shape.begin(), d.field_shape.end());
   const auto field_dims = [&](const std::vector<double>& v) { return shape.empty() ? vec(v) : shape; };
@@ -287,14 +218,14 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
     Group g = w.create_group(file, name);
     for (const auto& f : fs)
       w.double_dataset(g.get(), "/" + name, f.name, field_dims(f.values), f.values.data(), f.unit);
-    g.close(w.path(), "group /" + name);
+    close_checked(g, w.path(), "group /" + name);
   };
   field_group("fields", d.fields);
   if (!d.local.empty()) field_group("local", d.local);
   if (!d.stages.empty()) {
     Group g = w.create_group(file, "stages");
     for (const auto& f : d.stages) w.double_dataset(g.get(), "/stages", f.name, vec(f.values), f.values.data(), f.unit);
-    g.close(w.path(), "group /stages");
+    close_checked(g, w.path(), "group /stages");
   }
 
   if (!d.times.empty()) {
@@ -311,14 +242,14 @@ void write_contents(const Writer& w, hid_t file, const ResultData& d) {
       }
       w.double_dataset(g.get(), "/series", s.name, dims, s.values.data(), s.unit);
     }
-    g.close(w.path(), "group /series");
+    close_checked(g, w.path(), "group /series");
   }
 
   w.string_dataset(file, "case", d.case_text);
 
   Group stats = w.create_group(file, "stats");
   for (const auto& [name, value] : d.stats) w.double_attr(stats.get(), "/stats", name, value);
-  stats.close(w.path(), "group /stats");
+  close_checked(stats, w.path(), "group /stats");
 }
 
 void remove_quietly(const std::string& p) {
@@ -345,7 +276,7 @@ void write_hdf5(const std::string& path, const ResultData& data) {
     const Writer w(path);
     File file = w.create_file(partial);
     write_contents(w, file.get(), data);
-    file.close(path, "the file '" + partial + "'");
+    close_checked(file, path, "the file '" + partial + "'");
     rename_into_place(partial, path);
   } catch (...) {
     remove_quietly(partial);

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "ngf/errors.hpp"
+#include "hdf5_common.hpp"
 
 namespace ngf {
 
@@ -23,60 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Owns one hid_t and releases it with Close (read-only use: a failed close loses nothing).
-template <herr_t (*Close)(hid_t)>
-class Handle {
- public:
-  explicit Handle(hid_t id) : id_(id) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)) {}
-  Handle& operator=(Handle&&) = delete;
-  ~Handle() {
-    if (id_ >= 0) Close(id_);
-  }
-  hid_t get() const { return id_; }
-  bool valid() const { return id_ >= 0; }
-
- private:
-  hid_t id_;
-};
-
-using File = Handle<H5Fclose>;
-using Dataset = Handle<H5Dclose>;
-using Space = Handle<H5Sclose>;
-using Attribute = Handle<H5Aclose>;
-using Datatype = Handle<H5Tclose>;
-
-// No automatic printing of HDF5 error stacks while it lives (failures become InputErrors).
-class SilenceHdf5Errors {
- public:
-  SilenceHdf5Errors() {
-    saved_ = H5Eget_auto2(H5E_DEFAULT, &func_, &data_) >= 0;
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  SilenceHdf5Errors(const SilenceHdf5Errors&) = delete;
-  SilenceHdf5Errors& operator=(const SilenceHdf5Errors&) = delete;
-  ~SilenceHdf5Errors() {
-    if (saved_) H5Eset_auto2(H5E_DEFAULT, func_, data_);
-  }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-  bool saved_ = false;
-};
-
-// The most specific message on HDF5's error stack, as " (message)", or "".
-herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
-  if (n == 0 && err != nullptr && err->desc != nullptr) *static_cast<std::string*>(client) = err->desc;
-  return 0;
-}
-std::string hdf5_detail() {
-  std::string desc;
-  if (H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &desc) < 0 || desc.empty()) return {};
-  return " (" + desc + ")";
-}
+using namespace io_detail;
 
 std::string dims_text(const std::vector<hsize_t>& d) {
   std::string s = "(";
